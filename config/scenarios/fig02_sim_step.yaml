@@ -1,0 +1,40 @@
+# Fig. 2: sliding control, speed step 2850 -> 3150 rpm, simulation.
+# Simulation conditions of section 3.3: known load, no model error, no delay,
+# no sensor noise, no speed filter, a fine ideal actuator.
+/**:
+  ros__parameters:
+    speed_filter_time_constant_s: 0.0
+engine_plant:
+  ros__parameters:
+    duration_s: 4.0
+    initial_speed_rpm: 2850.0
+    plant:
+      fuel_delay_s: 0.0
+      delay_cycles: 0.0
+      plate_rate_deg_s: 9000.0
+    noise:
+      speed_rpm: 0.0
+      pressure_pa: 0.0
+      flow_kg_s: 0.0
+manifold_surface:
+  ros__parameters:
+    mass_filter_time_constant_s: 0.0  # no noise to filter: backward difference for mdot_a_des
+    stepper:
+      step_deg: 0.01
+      max_rate_deg_s: 9000.0
+speed_reference:
+  ros__parameters:
+    profile: step
+    step:
+      initial_rpm: 2850.0
+      final_rpm: 3150.0
+      time_s: 1.5
+      duration_s: 0.3
+speed_surface:
+  ros__parameters:
+    time_advance:
+      mode: none
+analysis:
+  ros__parameters:
+    title: "Sliding control: step, simulation"
+    figure: "2"

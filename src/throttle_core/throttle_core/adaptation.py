@@ -1,0 +1,108 @@
+"""Parameter adaptation of ``C_t`` and ``MAX`` (paper section 5).
+
+Original Lyapunov laws (eqs 32, 38)::
+
+    dCt_hat/dt  = a1*S1/Ct_hat * (wdot_des - lambda1*S1 + T_L/J_e)
+    dMAX_hat/dt = a2*S2*mdot_ai_des/MAX_hat
+
+Modified laws, "stable in the sense of the average" (eqs 39, 41)::
+
+    dCt_hat/dt  = beta1*S1/Ct_hat,   beta1 = a1*T_L/J_e
+    dMAX_hat/dt = beta2*S2/MAX_hat,  beta2 = a2*mean(mdot_ai_des)
+
+Both laws of a pair share their gain ``a``: with ``wdot_des = 0`` and ``S1``
+small the original regressor is ``T_L/J_e``, so the two adapt at the same mean
+rate and differ only in how much of the reference's acceleration (or of the
+flow's ripple) they let through.  The regressor ``wdot_des - lambda1*S1 +
+T_L/J_e`` of eq (32) is ``T_net_des/J_e`` (eq 28), which the speed surface
+already computes.  The mean throttle flow of eq (41) is a slow first-order
+average of ``mdot_ai_des``.
+
+Euler integration at the sample period; the estimate is projected onto
+``[min_ratio, max_ratio] * nominal`` after every step, so it never nears zero
+(both sit in denominators).  A non-finite input leaves the estimate unchanged.
+
+Adaptation holds while ``hold`` is true: the controller passes it when a
+surface saturates (the plate at a stop, or a desired torque beyond the map),
+since ``S1`` and ``S2`` then measure the actuator's limit, not a parameter
+error.  Without the hold, a saturated plate reads as "less air than desired"
+and drives ``MAX_hat`` to its lower bound (seen with MAX and C_t both 50 %
+low, where the 1 Hz sine needs more torque than the throttle can give).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .sensors import filter_coefficient
+
+LAWS = ("off", "original", "modified")
+
+
+class _Estimate:
+    def __init__(self, *, law, gain, nominal, min_ratio, max_ratio, sample_period, n=1):
+        if law not in LAWS:
+            raise ValueError(f"adaptation law must be one of {LAWS}, got {law!r}")
+        if not 0.0 < min_ratio <= 1.0 <= max_ratio:
+            raise ValueError("adaptation bounds must satisfy 0 < min_ratio <= 1 <= max_ratio")
+        self.law = law
+        self.gain = float(gain)
+        self.nominal = float(nominal)
+        self.bounds = (min_ratio * self.nominal, max_ratio * self.nominal)
+        self.h = float(sample_period)
+        self.value = np.full(n, self.nominal)
+
+    def reset(self, value=None):
+        self.value = np.full(self.value.shape, self.nominal if value is None else value, dtype=float)
+
+    def _integrate(self, rate, hold=False):
+        rate = np.where(np.isfinite(rate) & ~np.asarray(hold, dtype=bool), rate, 0.0)
+        self.value = np.clip(self.value + self.h * rate, *self.bounds)
+        return self.value
+
+
+class CtAdaptation(_Estimate):
+    """Estimate of the torque constant ``C_t`` [1]: eq (32) or eq (39)."""
+
+    def __init__(self, *, law="modified", gain=5e-4, nominal=1.0, min_ratio=0.3, max_ratio=2.0,
+                 sample_period=0.012, inertia=0.35, load_torque=67.7, n=1):
+        super().__init__(law=law, gain=gain, nominal=nominal, min_ratio=min_ratio,
+                         max_ratio=max_ratio, sample_period=sample_period, n=n)
+        self.load_accel = float(load_torque) / float(inertia)
+        self.inertia = float(inertia)
+
+    def update(self, s1, torque_des, hold=False):
+        """Advance one sample with ``S1`` [rad/s] and ``T_net_des`` [N m]; return ``Ct_hat``."""
+        if self.law == "off":
+            return self.value
+        if self.law == "original":
+            regressor = np.asarray(torque_des, dtype=float) / self.inertia
+        else:
+            regressor = self.load_accel
+        return self._integrate(self.gain * np.asarray(s1, dtype=float) * regressor / self.value, hold)
+
+
+class MaxAdaptation(_Estimate):
+    """Estimate of the throttle's ``MAX`` [kg/s]: eq (38) or eq (41)."""
+
+    def __init__(self, *, law="modified", gain=2500.0, nominal=0.18, min_ratio=0.3, max_ratio=2.0,
+                 sample_period=0.012, average_time_constant=1.0, initial_flow=0.045, n=1):
+        super().__init__(law=law, gain=gain, nominal=nominal, min_ratio=min_ratio,
+                         max_ratio=max_ratio, sample_period=sample_period, n=n)
+        self._avg_a = filter_coefficient(average_time_constant, sample_period)
+        self.initial_flow = float(initial_flow)
+        self.mean_flow = np.full(n, self.initial_flow)
+
+    def reset(self, value=None):
+        super().reset(value)
+        self.mean_flow = np.full(self.value.shape, self.initial_flow)
+
+    def update(self, s2, flow_in_des, hold=False):
+        """Advance one sample with ``S2`` [kg] and ``mdot_ai_des`` [kg/s]; return ``MAX_hat``."""
+        flow = np.asarray(flow_in_des, dtype=float)
+        flow_ok = np.isfinite(flow)
+        self.mean_flow = np.where(flow_ok, self._avg_a * self.mean_flow + (1 - self._avg_a) * flow,
+                                  self.mean_flow)
+        if self.law == "off":
+            return self.value
+        regressor = flow if self.law == "original" else self.mean_flow
+        return self._integrate(self.gain * np.asarray(s2, dtype=float) * regressor / self.value, hold)

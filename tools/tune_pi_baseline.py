@@ -1,0 +1,51 @@
+#!/usr/bin/env python3
+"""Tune the PI baseline honestly: a grid search on the same experiment scenarios.
+
+Every (Kp, Ki) pair of a logarithmic grid runs as one draw of a batch (same
+noise seed for all) on the 1, 2 and 3 Hz experiment sines and the step; the
+score is the worst of the four RMS errors of the true speed after the settling
+time.  The winner is printed in the units of ``config/defaults.yaml``
+(``pi_controller``); copy it there.  The PI gets the same sensors, filter,
+stepper and delay as the sliding controller, and the static-map feedforward
+unless ``--no-feedforward``.
+
+Usage: ``python tools/tune_pi_baseline.py [--no-feedforward]``
+"""
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src" / "throttle_core"))
+from throttle_core.metrics import tracking_error  # noqa: E402
+from throttle_core.simulator import load_scenario, simulate  # noqa: E402
+
+SCENARIOS = ("fig09_experiment_1hz", "fig10_experiment_2hz", "fig11_experiment_3hz",
+             "fig12_experiment_step")
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--no-feedforward", action="store_true")
+    args = parser.parse_args()
+    kp_deg_rpm = np.geomspace(0.002, 0.2, 11)
+    ki_deg_rpm_s = np.geomspace(0.01, 5.0, 11)
+    kp, ki = (g.ravel() for g in np.meshgrid(kp_deg_rpm, ki_deg_rpm_s, indexing="ij"))
+    n = kp.size
+    worst = np.zeros(n)
+    for name in SCENARIOS:
+        sc = load_scenario(name, overrides={"pi_controller": {"feedforward": not args.no_feedforward}})
+        seed = sc.params["engine_plant"]["seed"]
+        run = simulate(sc, controller="pi", n=n, seeds=[seed] * n,
+                       pi_gains={"kp": kp / 6.0, "ki": ki / 6.0}, record=("speed", "speed_des"))
+        rms = tracking_error(run["t"], run["speed"], run["speed_des"], sc.settle_time)["rms_rpm"]
+        worst = np.maximum(worst, np.nan_to_num(rms, nan=np.inf))
+        print(f"{name}: best RMS {np.min(rms):.1f} rpm")
+    best = int(np.argmin(worst))
+    print(f"best: kp_deg_per_rpm {kp[best]:.4g}, ki_deg_per_rpm_s {ki[best]:.4g}, "
+          f"worst-case RMS {worst[best]:.1f} rpm")
+
+
+if __name__ == "__main__":
+    main()
