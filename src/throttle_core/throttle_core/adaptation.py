@@ -22,12 +22,14 @@ Euler integration at the sample period; the estimate is projected onto
 ``[min_ratio, max_ratio] * nominal`` after every step, so it never nears zero
 (both sit in denominators).  A non-finite input leaves the estimate unchanged.
 
-Adaptation holds while ``hold`` is true: the controller passes it when a
-surface saturates (the plate at a stop, or a desired torque beyond the map),
-since ``S1`` and ``S2`` then measure the actuator's limit, not a parameter
-error.  Without the hold, a saturated plate reads as "less air than desired"
-and drives ``MAX_hat`` to its lower bound (seen with MAX and C_t both 50 %
-low, where the 1 Hz sine needs more torque than the throttle can give).
+Adaptation holds while ``hold`` is true: the controller passes it when the
+throttle saturates (the ``TC^-1`` argument outside [0, 1]), since ``S1`` and
+``S2`` then measure the actuator's limit, not a parameter error.  Without the
+hold, a saturated plate reads as "less air than desired" and drives
+``MAX_hat`` to its lower bound (seen with MAX and C_t both 50 % low, where the
+1 Hz sine needs more torque than the throttle can give).  The speed surface's
+own saturation (a desired torque beyond the map) is no reason to hold: a low
+``Ct_hat`` causes it, and only adaptation undoes it.
 """
 from __future__ import annotations
 

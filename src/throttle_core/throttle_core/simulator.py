@@ -139,7 +139,7 @@ def simulate(scenario: Scenario, *, controller: str | None = None, n: int = 1,
                                       (offsets, reference.preview(t, offsets)))
             mf = manifold.update(air_mass_meas, speed_f, meas["pressure"], sp["mass_des"], max_hat)
             plate_cmd = stepper.update(mf["plate_des"])
-            hold = sp["saturated"] | mf["saturated"]
+            hold = mf["saturated"]
             ct_est.update(sp["s1"], sp["torque_des"], hold)
             max_est.update(mf["s2"], mf["flow_in_des"], hold)
             row.update(s1=sp["s1"], s2=mf["s2"], torque_des=sp["torque_des"],

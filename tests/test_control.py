@@ -1,0 +1,216 @@
+"""Closed-loop behaviour of the sliding controller in the offline simulator.
+
+Each test states the number it expects and where it comes from: the surface
+dynamics ``dS/dt = -lambda*S`` of the paper (eqs 8, 12), its delay argument
+(section 4) and the experiment's claims (section 6).
+"""
+import math
+
+import numpy as np
+import pytest
+
+from throttle_core import config as cfg
+from throttle_core.metrics import convergence, decay_rate, tracking_error
+from throttle_core.simulator import load_scenario, simulate
+from throttle_core.units import rpm_to_rad_s
+
+
+def _run(name, overrides=None, **kwargs):
+    scenario = load_scenario(name, overrides=overrides)
+    return scenario, simulate(scenario, **kwargs)
+
+
+def test_s1_decays_at_lambda1():
+    """No delay, no model error, 50 rpm initial error: S1 decays at lambda1 = 10 1/s.
+
+    With a 1 ms sample the Euler-discretised surface gives ``S1[k+1] =
+    (1 - lambda1*h)*S1[k]``, a rate ``-ln(1 - 0.01)/0.001 = 10.05`` 1/s; the
+    manifold loop (80 1/s) follows within a few ms, so from 50 ms on the fit
+    must give 10.05 within 10 %.
+    """
+    h, lam = 0.001, 10.0
+    scenario, out = _run("fig01_sim_sine_1hz", {
+        "/**": {"sample_period_s": h},
+        "engine_plant": {"initial_speed_rpm": 2950.0, "duration_s": 0.4, "substeps": 2},
+        "speed_reference": {"profile": "constant", "mean_rpm": 3000.0},
+        "speed_surface": {"lambda1": lam}})
+    rate = decay_rate(out["t"], out["s1"][:, 0], 0.05, 0.35)
+    assert rate == pytest.approx(-math.log(1 - lam * h) / h, rel=0.10)
+
+
+@pytest.mark.parametrize("form", ["plain", "modified"])
+def test_s2_decays_at_lambda2(form):
+    """Manifold loop alone, m_a 10 % above a fixed m_a_des: S2 decays at lambda2 = 80 1/s.
+
+    Plain form (eq 13): ``dS2/dt = -lambda2*S2`` exactly, so with h = 1 ms the
+    rate is ``-ln(1 - 0.08)/0.001 = 83.4`` 1/s.  Modified form (eq 18): the
+    term ``-(mdot_ao(m_a) - mdot_ao(m_a_des))`` adds ``d(mdot_ao)/d(m_a)``
+    (about 16 1/s at 3000 rpm, from the map) to the rate, the extra damping
+    the paper argues for after eq (19).
+    """
+    h, lam = 0.001, 80.0
+    scenario = load_scenario("fig01_sim_sine_1hz", overrides={"/**": {"sample_period_s": h}})
+    p = scenario.params
+    maps = cfg.load_maps(p["engine_plant"])
+    plant = cfg.build_plant(p["engine_plant"], maps)
+    plant.inertia[:] = 1e3            # hold the speed: this is the manifold loop alone
+    surface = cfg.build_manifold_surface(dict(p["manifold_surface"], form=form, lambda2=lam), maps)
+    stepper = cfg.build_stepper(p["manifold_surface"])
+    w = rpm_to_rad_s(3000.0)
+    plant.reset(w)
+    mass_des = plant.mass.copy()
+    plant.mass = plant.mass * 1.10
+    stepper.reset(plant.plate)
+    s2 = []
+    for _ in range(40):
+        truth = plant.truth()
+        out = surface.update(truth["air_mass"], truth["speed"], truth["pressure"], mass_des, 0.18)
+        s2.append(out["s2"][0])
+        plant.step(stepper.update(out["plate_des"]))
+    slope = (maps.flow_out(w, mass_des * 1.001) - maps.flow_out(w, mass_des * 0.999)) / (0.002 * mass_des)
+    extra = 0.0 if form == "plain" else float(slope[0])
+    expected = -math.log(1 - (lam + extra) * h) / h
+    rate = decay_rate(np.arange(40) * h, np.array(s2), 0.002, 0.025)
+    assert rate == pytest.approx(expected, rel=0.10)
+
+
+@pytest.mark.parametrize("name", ["fig01_sim_sine_1hz", "fig02_sim_step"])
+def test_simulation_figures_track_within_a_few_rpm(name):
+    """Figs. 1-2: no delay, no noise, no model error: RMS < 2 rpm, peak < 5 rpm.
+
+    Without delay or noise the only residual is the 12 ms sampling of a loop
+    whose reference moves at most 628 rpm/s (1 Hz sine of 100 rpm) or 590 rpm/s
+    (the 300 rpm step over 0.3 s, peak 1.875*300/0.3): the speed surface's
+    steady error for a reference rate r is of the order r*h^2*lambda1 ~ 1 rpm.
+    """
+    scenario, out = _run(name)
+    err = tracking_error(out["t"], out["speed"][:, 0], out["speed_des"][:, 0], scenario.settle_time)
+    assert err["rms_rpm"] < 2.0
+    assert err["peak_rpm"] < 5.0
+
+
+def _sine_fit(t, x, f):
+    basis = np.c_[np.sin(2 * np.pi * f * t), np.cos(2 * np.pi * f * t), np.ones_like(t)]
+    a, b, _ = np.linalg.lstsq(basis, x, rcond=None)[0]
+    return math.hypot(a, b), math.atan2(b, a)
+
+
+def test_delay_without_advance_lags_and_overshoots_advance_halves_error():
+    """Figs. 3-4: the 70 ms delay gives the plain law lag and overshoot; the advance fixes both.
+
+    A loop ``dS1/dt = -lambda1*S1(t - t_d)`` with lambda1*t_d = 0.7 rad is
+    underdamped (phase margin 90 - 40 = 50 deg), so the 1 Hz response comes out
+    amplified (overshoot) and late.  With the eq (22) advance the
+    requirement is RMS at most half of the plain law's; the amplitude ratio
+    must be back within 5 % of 1.
+    """
+    s3, plain = _run("fig03_sim_delay_no_advance")
+    s4, advanced = _run("fig04_sim_delay_advance")
+    m = plain["t"] >= 1.0
+    amp_ref, ph_ref = _sine_fit(plain["t"][m], plain["speed_des"][m, 0], 1.0)
+    amp3, ph3 = _sine_fit(plain["t"][m], plain["speed"][m, 0], 1.0)
+    amp4, _ = _sine_fit(advanced["t"][m], advanced["speed"][m, 0], 1.0)
+    assert amp3 / amp_ref > 1.1                  # overshoot
+    assert ph_ref - ph3 > math.radians(2.0)      # lag: speed behind the reference
+    assert amp4 / amp_ref == pytest.approx(1.0, abs=0.05)
+    e3 = tracking_error(plain["t"], plain["speed"][:, 0], plain["speed_des"][:, 0], 1.0)
+    e4 = tracking_error(advanced["t"], advanced["speed"][:, 0], advanced["speed_des"][:, 0], 1.0)
+    assert e4["rms_rpm"] <= 0.5 * e3["rms_rpm"]
+
+
+# Truth draws: C_t and MAX each 50 % low and 50 % high, and both high.
+TRUTH_CT = np.array([0.5, 1.5, 1.0, 1.0, 1.5])
+TRUTH_MAX = 0.18 * np.array([1.0, 1.0, 0.5, 1.5, 1.5])
+
+
+@pytest.mark.parametrize("law", ["original", "modified"])
+def test_adaptation_converges_and_stays_in_bounds(law):
+    """Experiment conditions, 1 Hz sine, C_t or MAX 50 % off: the estimates converge.
+
+    Convergence: inside a 10 % band of the truth by 4 s and for good, and the
+    mean of the last 5 s within 3 % (the default gains give a time constant
+    of about 0.5 s: ``1/(a1*T_L/J_e * T_L/(J_e*lambda1))``).  Both estimates stay
+    inside their projection bounds [0.3, 2.0] x nominal at every sample.
+    """
+    scenario = load_scenario(f"fig13_14_experiment_adapt_{law}")
+    out = simulate(scenario, n=TRUTH_CT.size, truth={"ct": TRUTH_CT, "max_flow": TRUTH_MAX},
+                   seeds=[7] * TRUTH_CT.size, record=("ct_hat", "max_hat"))
+    t, last = out["t"], out["t"] >= out["t"][-1] - 5.0
+    for i in range(TRUTH_CT.size):
+        for name, truth, nominal in (("ct_hat", TRUTH_CT[i], 1.0), ("max_hat", TRUTH_MAX[i], 0.18)):
+            est = out[name][:, i]
+            assert np.all(est >= 0.3 * nominal - 1e-12) and np.all(est <= 2.0 * nominal + 1e-12)
+            assert convergence(t, est, truth, band=0.10)["time_s"] <= 4.0, (name, i)
+            assert np.mean(est[last]) / truth == pytest.approx(1.0, abs=0.03), (name, i)
+
+
+def test_modified_laws_beat_original_at_high_gain():
+    """Both laws at 3x the default gains, 3 Hz, 50 % errors: the modified laws do better.
+
+    Section 5.3 and Fig. 13: the modified laws are smoother, "especially for
+    C_t".  The original C_t regressor ``wdot_des - lambda1*S1 + T_L/J_e`` swings
+    by +/-100 % at 3 Hz (``A*Omega = 197 rad/s^2`` against ``T_L/J_e = 193``)
+    and correlates with the 3 Hz part of S1; the modified one is constant.
+    Measured (seed 1): C_t estimate standard deviation after 5 s, 0.55 % of
+    truth against 0.81 %; tracking RMS 5.9 against 11.3 rpm.  The test asks
+    for a smaller standard deviation and at most 70 % of the original's RMS.
+    """
+    results = {}
+    for law in ("original", "modified"):
+        scenario = load_scenario(f"fig13_14_experiment_adapt_{law}", overrides={
+            "speed_reference": {"frequency_hz": 3.0},
+            "adaptation": {"ct.gain": 1.5e-3, "max.gain": 7500.0}})
+        out = simulate(scenario, record=("ct_hat", "speed", "speed_des"))
+        m = out["t"] >= 5.0
+        results[law] = (np.std(out["ct_hat"][m, 0]) / 1.5,
+                        tracking_error(out["t"], out["speed"][:, 0], out["speed_des"][:, 0], 5.0)["rms_rpm"])
+    assert results["modified"][0] < results["original"][0]
+    assert results["modified"][1] <= 0.7 * results["original"][1]
+
+
+EXPERIMENTS = ["fig09_experiment_1hz", "fig10_experiment_2hz", "fig11_experiment_3hz",
+               "fig12_experiment_step"]
+
+
+@pytest.mark.parametrize("name", EXPERIMENTS)
+def test_experiment_tracking_within_paper_bounds(name):
+    """Figs. 9-12: noise, filters, stepper, delay: RMS <= 10 rpm and peak < 20 rpm after 1 s.
+
+    Section 6: "tracking errors less than 20 rpm up to 3 Hz".  Sines of
+    +/-100 rpm about 3000 rpm: the peak inertia torque at 3 Hz is
+    ``J_e*A*2*pi*f = 0.35*10.5*18.8 = 69 N m`` on top of the 67.7 N m load,
+    inside the engine's -70..250 N m at 3000 rpm.  Checked over 4 noise seeds.
+    """
+    scenario = load_scenario(name)
+    seeds = [1, 2, 3, 4]
+    out = simulate(scenario, n=len(seeds), seeds=seeds, record=("speed", "speed_des"))
+    err = tracking_error(out["t"], out["speed"], out["speed_des"], scenario.settle_time)
+    assert np.all(err["rms_rpm"] <= 10.0)
+    assert np.all(err["peak_rpm"] < 20.0)
+
+
+def test_sliding_beats_pi_baseline_at_3hz():
+    """At 3 Hz the sliding controller's RMS error is at most a third of the tuned PI's.
+
+    The PI's crossover is limited by the 70 ms delay to a few rad/s, below
+    3 Hz = 18.8 rad/s, so it cannot follow; the sliding controller with
+    preview does (see the tuning in tools/tune_pi_baseline.py).
+    """
+    scenario = load_scenario("fig11_experiment_3hz")
+    rms = {}
+    for controller in ("sliding", "pi"):
+        out = simulate(scenario, controller=controller, record=("speed", "speed_des"))
+        rms[controller] = tracking_error(out["t"], out["speed"][:, 0], out["speed_des"][:, 0],
+                                         1.0)["rms_rpm"]
+    assert rms["sliding"] <= rms["pi"] / 3.0
+
+
+def test_batch_equals_single_runs():
+    """A batch of draws gives, draw by draw, the same signals as each draw run alone."""
+    scenario = load_scenario("fig09_experiment_1hz", overrides={"engine_plant": {"duration_s": 1.0}})
+    truth = {"ct": np.array([0.8, 1.2]), "max_flow": np.array([0.2, 0.16])}
+    batch = simulate(scenario, n=2, truth=truth, seeds=[3, 9])
+    for i, seed in enumerate((3, 9)):
+        single = simulate(scenario, truth={k: v[i:i + 1] for k, v in truth.items()}, seeds=[seed])
+        for name in ("speed", "plate_cmd", "s1", "s2"):
+            np.testing.assert_allclose(batch[name][:, i], single[name][:, 0], rtol=0, atol=1e-12)
