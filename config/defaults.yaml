@@ -13,7 +13,7 @@
       ct: 1.0
       max_kg_s: 0.18
 
-engine_plant:
+/**/engine_plant:
   ros__parameters:
     duration_s: 10.0
     lockstep: true
@@ -31,14 +31,15 @@ engine_plant:
       speed_rpm: 7.0                  # paper's 20 rpm noise level read as 3 sigma
       pressure_pa: 100.0
 
-speed_reference:
+/**/speed_reference:
   ros__parameters:
     profile: sine
     mean_rpm: 3000.0
     amplitude_rpm: 100.0
     frequency_hz: 1.0
+    preview_horizon_s: 0.12           # covers the advance (<= 0.1 s above 1500 rpm)
 
-speed_surface:
+/**/speed_surface:
   ros__parameters:
     lambda1: 10.0                     # paper
     time_advance:
@@ -47,7 +48,7 @@ speed_surface:
       delay_cycles: 1.0
       extra_s: 0.018                 # m_a_des filter lag; 0.018 measured best (see README)
 
-manifold_surface:
+/**/manifold_surface:
   ros__parameters:
     lambda2: 80.0                     # paper
     mass_filter_time_constant_s: 0.02 # paper
@@ -56,18 +57,18 @@ manifold_surface:
       step_deg: 0.9                   # paper
       max_rate_deg_s: 900.0           # paper
 
-adaptation:
+/**/adaptation:
   ros__parameters:
     ct:
       law: "off"
     max:
       law: "off"
 
-analysis:
+/**/analysis:
   ros__parameters:
     settle_time_s: 1.0
 
-pi_controller:
+/**/pi_controller:
   ros__parameters:
     # Baseline tuned by tools/tune_pi_baseline.py (grid search, worst RMS over
     # the 1/2/3 Hz and step experiment scenarios).  With the static-map

@@ -50,11 +50,11 @@ def test_every_schema_default_is_valid():
 def test_scenario_file_errors_are_clear(tmp_path):
     """A misspelt key or a section without ros__parameters names the file and the key."""
     bad = tmp_path / "bad.yaml"
-    bad.write_text("speed_surface:\n  ros__parameters:\n    lamda1: 3.0\n")
+    bad.write_text("/**/speed_surface:\n  ros__parameters:\n    lamda1: 3.0\n")
     with pytest.raises(ParameterError, match="unknown parameter 'lamda1'"):
         load_scenario(bad)
     worse = tmp_path / "worse.yaml"
-    worse.write_text("speed_surface:\n  lambda1: 3.0\n")
+    worse.write_text("/**/speed_surface:\n  lambda1: 3.0\n")
     with pytest.raises(ParameterError, match="no 'ros__parameters'"):
         read_param_files(worse)
 

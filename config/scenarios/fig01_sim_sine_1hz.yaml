@@ -4,7 +4,7 @@
 /**:
   ros__parameters:
     speed_filter_time_constant_s: 0.0
-engine_plant:
+/**/engine_plant:
   ros__parameters:
     plant:
       fuel_delay_s: 0.0
@@ -14,17 +14,17 @@ engine_plant:
       speed_rpm: 0.0
       pressure_pa: 0.0
       flow_kg_s: 0.0
-manifold_surface:
+/**/manifold_surface:
   ros__parameters:
     mass_filter_time_constant_s: 0.0  # no noise to filter: backward difference for mdot_a_des
     stepper:
       step_deg: 0.01
       max_rate_deg_s: 9000.0
-speed_surface:
+/**/speed_surface:
   ros__parameters:
     time_advance:
       mode: none
-analysis:
+/**/analysis:
   ros__parameters:
     title: "Sliding control: 1 Hz, simulation"
     figure: "1"

@@ -4,7 +4,7 @@
 /**:
   ros__parameters:
     speed_filter_time_constant_s: 0.0
-engine_plant:
+/**/engine_plant:
   ros__parameters:
     duration_s: 4.0
     initial_speed_rpm: 2850.0
@@ -16,13 +16,13 @@ engine_plant:
       speed_rpm: 0.0
       pressure_pa: 0.0
       flow_kg_s: 0.0
-manifold_surface:
+/**/manifold_surface:
   ros__parameters:
     mass_filter_time_constant_s: 0.0  # no noise to filter: backward difference for mdot_a_des
     stepper:
       step_deg: 0.01
       max_rate_deg_s: 9000.0
-speed_reference:
+/**/speed_reference:
   ros__parameters:
     profile: step
     step:
@@ -30,11 +30,11 @@ speed_reference:
       final_rpm: 3150.0
       time_s: 1.5
       duration_s: 0.3
-speed_surface:
+/**/speed_surface:
   ros__parameters:
     time_advance:
       mode: none
-analysis:
+/**/analysis:
   ros__parameters:
     title: "Sliding control: step, simulation"
     figure: "2"

@@ -1,7 +1,7 @@
 # Fig. 4: the time-advanced law (eq 22 extrapolation) on the delayed plant, 1 Hz.
 # Simulation with the plant delay of section 4 (10 ms + one engine cycle:
 # 50 ms at 3000 rpm, 70 ms with the 20 ms filter lag), no noise, ideal actuator.
-engine_plant:
+/**/engine_plant:
   ros__parameters:
     plant:
       plate_rate_deg_s: 9000.0
@@ -9,16 +9,16 @@ engine_plant:
       speed_rpm: 0.0
       pressure_pa: 0.0
       flow_kg_s: 0.0
-manifold_surface:
+/**/manifold_surface:
   ros__parameters:
     stepper:
       step_deg: 0.01
       max_rate_deg_s: 9000.0
-speed_surface:
+/**/speed_surface:
   ros__parameters:
     time_advance:
       mode: extrapolate
-analysis:
+/**/analysis:
   ros__parameters:
     title: "Actual plant: time delay is considered, simulation"
     figure: "4"

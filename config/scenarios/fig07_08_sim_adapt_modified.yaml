@@ -5,7 +5,7 @@
 /**:
   ros__parameters:
     speed_filter_time_constant_s: 0.0
-engine_plant:
+/**/engine_plant:
   ros__parameters:
     duration_s: 15.0
     plant:
@@ -18,23 +18,23 @@ engine_plant:
       speed_rpm: 0.0
       pressure_pa: 0.0
       flow_kg_s: 0.0
-manifold_surface:
+/**/manifold_surface:
   ros__parameters:
     mass_filter_time_constant_s: 0.0  # no noise to filter: backward difference for mdot_a_des
     stepper:
       step_deg: 0.01
       max_rate_deg_s: 9000.0
-adaptation:
+/**/adaptation:
   ros__parameters:
     ct:
       law: modified
     max:
       law: modified
-speed_surface:
+/**/speed_surface:
   ros__parameters:
     time_advance:
       mode: none
-analysis:
+/**/analysis:
   ros__parameters:
     title: "Parameter adaptation, modified laws, simulation"
     figure: "7-8"

@@ -1,9 +1,9 @@
 # Fig. 9: sliding control of the engine, 1 Hz sine, experiment conditions
 # (sensor noise, 0.02 s filters, 0.9 deg stepper, 70 ms delay), no parameter error.
-speed_reference:
+/**/speed_reference:
   ros__parameters:
     frequency_hz: 1.0
-analysis:
+/**/analysis:
   ros__parameters:
     title: "Sliding control of an actual engine: 1 Hz, experiment"
     figure: "9"

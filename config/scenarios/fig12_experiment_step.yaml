@@ -2,11 +2,11 @@
 # 2850 -> 3150 rpm blended over 0.3 s (minimum jerk): peak acceleration
 # 1.875*31.4 rad/s / 0.3 s = 196 rad/s^2, i.e. 69 N m on top of the 67.7 N m load,
 # well inside the engine's 250 N m at 3000 rpm.
-engine_plant:
+/**/engine_plant:
   ros__parameters:
     duration_s: 4.0
     initial_speed_rpm: 2850.0
-speed_reference:
+/**/speed_reference:
   ros__parameters:
     profile: step
     step:
@@ -14,7 +14,7 @@ speed_reference:
       final_rpm: 3150.0
       time_s: 1.5
       duration_s: 0.3
-analysis:
+/**/analysis:
   ros__parameters:
     title: "Sliding control of an actual engine: step, experiment"
     figure: "12"

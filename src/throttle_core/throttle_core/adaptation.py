@@ -42,16 +42,22 @@ LAWS = ("off", "original", "modified")
 
 class _Estimate:
     def __init__(self, *, law, gain, nominal, min_ratio, max_ratio, sample_period, n=1):
+        self.nominal = float(nominal)
+        self.configure(law=law, gain=gain, min_ratio=min_ratio, max_ratio=max_ratio)
+        self.h = float(sample_period)
+        self.value = np.full(n, self.nominal)
+
+    def configure(self, *, law, gain, min_ratio, max_ratio):
+        """Set law, gain and bounds (live); the estimate is projected onto the new bounds."""
         if law not in LAWS:
             raise ValueError(f"adaptation law must be one of {LAWS}, got {law!r}")
         if not 0.0 < min_ratio <= 1.0 <= max_ratio:
             raise ValueError("adaptation bounds must satisfy 0 < min_ratio <= 1 <= max_ratio")
         self.law = law
         self.gain = float(gain)
-        self.nominal = float(nominal)
         self.bounds = (min_ratio * self.nominal, max_ratio * self.nominal)
-        self.h = float(sample_period)
-        self.value = np.full(n, self.nominal)
+        if hasattr(self, "value"):
+            self.value = np.clip(self.value, *self.bounds)
 
     def reset(self, value=None):
         self.value = np.full(self.value.shape, self.nominal if value is None else value, dtype=float)

@@ -1,9 +1,11 @@
 """ROS-format parameter files, read without ROS, and the objects they configure.
 
 The graph's nodes get their parameters from YAML files in the ROS format
-(``node_name: {ros__parameters: {...}}``, with ``/**`` for every node) through
-``--params-file``; the offline simulator reads the same files here, so a
-scenario means the same run in both.  Later files override earlier ones (as
+(``/**/node_name: {ros__parameters: {...}}``, with ``/**`` for every node)
+through ``--params-file``; the offline simulator reads the same files here,
+so a scenario means the same run in both.  Node keys are written ``/**/name``
+because ROS matches a key against the node's fully qualified name: a bare
+``name`` would not reach a node started under a namespace.  Later files override earlier ones (as
 repeated ``--params-file`` arguments do).  Nested mappings are flattened to
 dotted names, as ROS does.
 
@@ -94,7 +96,7 @@ def read_param_files(*paths) -> dict:
                 raise ParameterError(f"{path}: section '{node}' has no 'ros__parameters' mapping")
             flat: dict = {}
             _flatten("", section["ros__parameters"], flat)
-            merged.setdefault(node.lstrip("/") if node != "/**" else node, {}).update(flat)
+            merged.setdefault(node if node == "/**" else str(node).rsplit("/", 1)[-1], {}).update(flat)
     return merged
 
 

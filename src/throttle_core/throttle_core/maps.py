@@ -66,9 +66,12 @@ def _table(data, key, shape):
 
 def _cell(grid, x):
     """Index of the grid cell holding x (clamped) and the fraction inside it."""
-    x = np.clip(x, grid[0], grid[-1])
-    i = np.clip(np.searchsorted(grid, x, side="right") - 1, 0, grid.size - 2)
-    frac = (x - grid[i]) / (grid[i + 1] - grid[i])
+    # minimum/maximum rather than np.clip: the same result, several times faster on
+    # the small arrays of a single run, where call overhead is the cost.
+    x = np.minimum(np.maximum(x, grid[0]), grid[-1])
+    i = np.minimum(np.searchsorted(grid, x, side="right") - 1, grid.size - 2)
+    lo = grid[i]
+    frac = (x - lo) / (grid[i + 1] - lo)
     return i, frac
 
 
@@ -155,7 +158,7 @@ class EngineMaps:
         except OSError as exc:
             raise MapError(f"cannot read engine map '{path}': {exc.strerror}") from None
         try:
-            data = yaml.safe_load(text)
+            data = yaml.load(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
         except yaml.YAMLError as exc:
             raise MapError(f"engine map '{path}' is not valid YAML: {exc}") from None
         try:
@@ -176,8 +179,9 @@ class EngineMaps:
     def _bilinear(self, table, speed, mass):
         i, fw = _cell(self.speed_grid, np.asarray(speed, dtype=float))
         j, fm = _cell(self.mass_grid, np.asarray(mass, dtype=float))
-        return ((1 - fw) * (1 - fm) * table[i, j] + fw * (1 - fm) * table[i + 1, j]
-                + (1 - fw) * fm * table[i, j + 1] + fw * fm * table[i + 1, j + 1])
+        low = table[i, j] + fm * (table[i, j + 1] - table[i, j])
+        high = table[i + 1, j] + fm * (table[i + 1, j + 1] - table[i + 1, j])
+        return low + fw * (high - low)
 
     def torque(self, speed, mass):
         """``T'_net(w, m_a)`` [N m] at ``C_t = 1`` (eq 27)."""

@@ -68,6 +68,11 @@ class Param:
             raise ParameterError(f"{self.name}: expected a number, got {value!r}")
         if kind is int and not float(value).is_integer():
             raise ParameterError(f"{self.name}: expected a whole number, got {value!r}")
+        if kind is float and isinstance(value, int):
+            # ROS types parameters strictly: a file saying `10` for a double is
+            # refused by the node, so the offline loader refuses it too.
+            raise ParameterError(f"{self.name}: expected a floating-point number, got the integer "
+                                 f"{value!r} (write {value}.0)")
         value = kind(value)
         if not math.isfinite(value):
             raise ParameterError(f"{self.name}: {value} is not a finite number")

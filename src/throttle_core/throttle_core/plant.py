@@ -134,21 +134,31 @@ class EnginePlant:
         t : float, s
         x : (2, n) array; ``x[0]`` speed [rad/s], ``x[1]`` air mass [kg]
         u : (3, n) array; plate angle [rad], delayed net torque [N m], load torque [N m]
+            A NaN delayed torque means the delay is shorter than the step: the
+            torque of the state ``x`` itself acts (no delay).
         """
         speed, mass = x
         plate, torque_delayed, load = u
-        dspeed = (torque_delayed - load) / self.inertia
+        torque = np.where(np.isnan(torque_delayed), self.net_torque(speed, mass), torque_delayed)
+        dspeed = (torque - load) / self.inertia
         dmass = self.flow_in(plate, mass) - self.maps.flow_out(speed, mass)
         return np.stack([dspeed, dmass])
 
     # --------------------------------------------------------- delay line
-    def _delayed_torque(self):
-        steps = self.delay(self.speed) / self.dt
+    def _delayed_torque(self, ahead=0.0):
+        """Net torque produced at ``t + ahead - t_d`` (interpolated in the history).
+
+        NaN where that instant is not in the past yet (a delay shorter than
+        ``ahead``): the torque then acts without delay.
+        """
+        steps = (self.delay(self.speed) - ahead) / self.dt
+        future = steps < 0.0
+        steps = np.maximum(steps, 0.0)
         whole = np.floor(steps).astype(int)
         frac = steps - whole
         a = self._hist[(self._head - whole) % self._hist_len, self._cols]
         b = self._hist[(self._head - whole - 1) % self._hist_len, self._cols]
-        return (1.0 - frac) * a + frac * b
+        return np.where(future, np.nan, (1.0 - frac) * a + frac * b)
 
     def _push_torque(self):
         self._head = (self._head + 1) % self._hist_len
@@ -176,7 +186,9 @@ class EnginePlant:
         dt = self.dt
         for _ in range(self.substeps):
             self.plate = self.plate + np.clip(command - self.plate, -max_move, max_move)
-            u = np.stack([self.plate, self._delayed_torque(), self.load(self.t, self.speed)])
+            # The delayed torque is held over the step at its mid-step value
+            # (midpoint rule): holding the start value would add dt/2 of delay.
+            u = np.stack([self.plate, self._delayed_torque(dt / 2), self.load(self.t, self.speed)])
             x = np.stack([self.speed, self.mass])
             k1 = self.dynamics(self.t, x, u)
             k2 = self.dynamics(self.t + dt / 2, x + dt / 2 * k1, u)
@@ -197,7 +209,8 @@ class EnginePlant:
             "air_mass": self.mass.copy(),
             "pressure": pressure,
             "plate": self.plate.copy(),
-            "torque_delayed": self._delayed_torque(),
+            "torque_delayed": np.where(np.isnan(d := self._delayed_torque()),
+                                       self.net_torque(self.speed, self.mass), d),
             "torque_now": self.net_torque(self.speed, self.mass),
             "load": np.broadcast_to(self.load(self.t, self.speed), (self.n,)).astype(float),
             "flow_in": self.flow_in(self.plate, self.mass),

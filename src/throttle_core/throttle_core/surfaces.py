@@ -87,6 +87,11 @@ class SpeedSurface:
         self._ref_filter.reset()
         self._accel_history = None
 
+    def take_state(self, other: "SpeedSurface"):
+        """Continue from ``other``'s filter and history (a live gain change without a bump)."""
+        self._ref_filter = other._ref_filter
+        self._accel_history = other._accel_history
+
     def advance_time(self, speed):
         """``t_adv(w)`` [s]; 0 when the advance is off."""
         if self.advance == "none":
@@ -161,6 +166,10 @@ class ManifoldMassSurface:
 
     def reset(self):
         self._filter.reset()
+
+    def take_state(self, other: "ManifoldMassSurface"):
+        """Continue from ``other``'s ``m_a_des`` filter (a live gain change without a bump)."""
+        self._filter = other._filter
 
     def update(self, mass, speed, pressure, mass_des, max_hat) -> dict:
         """One sample.

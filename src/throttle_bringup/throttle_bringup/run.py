@@ -1,0 +1,220 @@
+"""Start the graph as separate processes, watch them, stop them cleanly: no ros2 CLI needed.
+
+``python -m throttle_bringup.run [SCENARIO] [--realtime] [--namespace NS] [--out DIR]``
+
+It starts every node of :data:`throttle_bringup.graph.GRAPH` as its own
+process, from the installed executables (``<prefix>/lib/<pkg>/<exe>``, where
+``ros2 run`` looks) with the same parameter files and overrides the launch
+file uses.  The run ends when the plant has simulated ``duration_s``: the
+other nodes then get SIGINT (the recorder last, so it closes a complete bag).
+A node that exits early is reported and fails the run; SIGINT or SIGTERM to
+the runner stops the whole graph cleanly.
+
+Each run gets a folder ``bags/<scenario>_<time>/`` holding ``bag/`` (rosbag2),
+``logs/<node>.log`` and, after the run, ``metrics.json`` and the error table
+computed from the bag.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from throttle_core.parameters import ParameterError
+from throttle_core.simulator import load_scenario
+
+from .graph import DEFAULT_NAMESPACE, GRAPH, NodeSpec, executable_path, node_overrides, parameter_files
+
+STOP_TIMEOUT_S = 10.0
+
+
+def _ros_value(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return str(value)
+
+
+@dataclass
+class Process:
+    spec: NodeSpec
+    popen: subprocess.Popen
+    log: Path
+    returncode: int | None = None
+    stopped_by_us: bool = False
+
+
+@dataclass
+class RunResult:
+    ok: bool
+    folder: Path
+    bag: Path
+    failures: list = field(default_factory=list)
+    wall_s: float = 0.0
+    processes: list = field(default_factory=list)
+
+
+class GraphRunner:
+    """Start, watch and stop the node processes of one run."""
+
+    def __init__(self, scenario: str | None, *, lockstep: bool = True, namespace: str = DEFAULT_NAMESPACE,
+                 out: Path | None = None, storage: str = "mcap", roles=None, extra_params=None,
+                 env=None, quiet: bool = False, label: str | None = None):
+        self.scenario = scenario
+        self.lockstep = lockstep
+        self.namespace = namespace
+        self.storage = storage
+        self.roles = set(roles) if roles else {"plant", "controller", "reference", "recorder"}
+        self.extra_params = extra_params or {}
+        self.env = dict(os.environ if env is None else env)
+        self.quiet = quiet
+        stem = label or (Path(scenario).stem if scenario else "defaults")
+        self.folder = Path(out) if out else Path("bags") / f"{stem}_{time.strftime('%Y%m%d_%H%M%S')}"
+        self.bag = self.folder / "bag"
+        self.files = parameter_files(scenario)
+        self.processes: list[Process] = []
+        self._stopping = False
+
+    def command(self, spec: NodeSpec) -> list[str]:
+        args = [str(executable_path(spec)), "--ros-args", "-r", f"__ns:={self.namespace}",
+                "-r", f"__node:={spec.name}"]
+        for path in self.files:
+            args += ["--params-file", str(path)]
+        values = node_overrides(spec, self.lockstep, self.bag.resolve(), self.storage)
+        values.update(self.extra_params.get(spec.name, {}))
+        for name, value in values.items():
+            args += ["-p", f"{name}:={_ros_value(value)}"]
+        return args
+
+    def start(self):
+        (self.folder / "logs").mkdir(parents=True, exist_ok=True)
+        for spec in GRAPH:
+            if spec.role not in self.roles:
+                continue
+            log = self.folder / "logs" / f"{spec.name}.log"
+            handle = open(log, "w")
+            popen = subprocess.Popen(self.command(spec), stdout=handle, stderr=subprocess.STDOUT,
+                                     env=self.env, start_new_session=True)
+            handle.close()
+            self.processes.append(Process(spec, popen, log))
+
+    def _signal(self, proc: Process, sig):
+        if proc.popen.poll() is None:
+            proc.stopped_by_us = True
+            try:
+                proc.popen.send_signal(sig)
+            except ProcessLookupError:
+                pass
+
+    def stop(self, first=signal.SIGINT):
+        """SIGINT (then SIGTERM, then SIGKILL) every node; the recorder last."""
+        self._stopping = True
+        order = sorted(self.processes, key=lambda p: p.spec.role == "recorder")
+        for proc in order:
+            if proc.spec.role == "recorder":
+                time.sleep(0.5)             # let the last messages reach it
+            self._signal(proc, first)
+            self._wait(proc)
+
+    def _wait(self, proc: Process):
+        for sig in (None, signal.SIGTERM, signal.SIGKILL):
+            if sig is not None:
+                self._signal(proc, sig)
+            try:
+                proc.returncode = proc.popen.wait(timeout=STOP_TIMEOUT_S)
+                return
+            except subprocess.TimeoutExpired:
+                continue
+
+    def watch(self, timeout_s: float | None = None) -> list[str]:
+        """Wait until the plant finishes (or ``timeout_s``); return the failures."""
+        failures = []
+        start = time.monotonic()
+        plant = next((p for p in self.processes if p.spec.role == "plant"), None)
+        while True:
+            for proc in self.processes:
+                code = proc.popen.poll()
+                if code is None or proc.returncode is not None:
+                    continue
+                proc.returncode = code
+                if proc is plant and code == 0:
+                    continue
+                failures.append(f"node {proc.spec.name} exited with status {code} "
+                                f"(log: {proc.log}):\n    " + _tail(proc.log))
+            if failures or (plant is not None and plant.returncode == 0):
+                return failures
+            if timeout_s is not None and time.monotonic() - start > timeout_s:
+                return failures if plant is not None else []
+            time.sleep(0.05)
+
+    def run(self, timeout_s: float | None = None) -> RunResult:
+        started = time.monotonic()
+        previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+
+        def interrupted(signum, _frame):
+            raise KeyboardInterrupt(signum)
+
+        for s in previous:
+            signal.signal(s, interrupted)
+        failures = []
+        try:
+            self.start()
+            failures = self.watch(timeout_s)
+        except KeyboardInterrupt:
+            failures = ["interrupted"]
+        finally:
+            self.stop()
+            for s, handler in previous.items():
+                signal.signal(s, handler)
+        for proc in self.processes:
+            if proc.spec.role == "recorder" and proc.returncode not in (0, None):
+                failures.append(f"recorder exited with status {proc.returncode} (log: {proc.log})")
+        return RunResult(not failures, self.folder, self.bag, failures, time.monotonic() - started,
+                         self.processes)
+
+
+def _tail(path: Path, lines: int = 5) -> str:
+    try:
+        return "\n    ".join(path.read_text().strip().splitlines()[-lines:])
+    except OSError:
+        return "(no log)"
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("scenario", nargs="?", default="fig11_experiment_3hz")
+    parser.add_argument("--realtime", action="store_true", help="83.3 Hz wall clock, not lock-step")
+    parser.add_argument("--namespace", default=DEFAULT_NAMESPACE)
+    parser.add_argument("--out", type=Path, help="run folder (default bags/<scenario>_<time>)")
+    parser.add_argument("--storage", choices=("mcap", "sqlite3"), default="mcap")
+    parser.add_argument("--no-analysis", action="store_true")
+    args = parser.parse_args(argv)
+    try:
+        scenario = load_scenario(args.scenario)     # fail fast, with the reason, before any process
+    except (ParameterError, FileNotFoundError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    runner = GraphRunner(args.scenario, lockstep=not args.realtime, namespace=args.namespace,
+                         out=args.out, storage=args.storage)
+    mode = "real time" if args.realtime else "lock-step"
+    print(f"running {scenario.name} through the node graph ({mode}, {len(GRAPH)} processes, "
+          f"{scenario.duration:.1f} s simulated) -> {runner.folder}")
+    result = runner.run()
+    print(f"graph finished in {result.wall_s:.1f} s wall "
+          f"({scenario.duration / result.wall_s:.2f} x real time)")
+    if not result.ok:
+        for failure in result.failures:
+            print(f"FAILED: {failure}", file=sys.stderr)
+        return 1
+    if not args.no_analysis:
+        from throttle_bags.analysis import analyse_run
+        analyse_run(result.folder, scenario, print_table=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,134 @@
+"""Manifold air-mass surface controller node with the stepper throttle actuator.
+
+Subscribes: ``sensor_filters/state`` (air mass, filtered speed, pressure),
+``speed_surface/state`` (desired air mass), ``engine/throttle_position``
+(where the plate is), ``adaptation/estimates`` (``MAX`` estimate of the
+previous sample; waited for in lock-step).  Publishes ``throttle/command``
+(plate angle after the stepper) and ``manifold_surface/state`` (``s2_kg``,
+``flow_in_des_kg_s``, ``plate_des_rad`` and the other terms of eqs 15-18),
+both stamped ``t_k``.
+
+Safety: the actuator starts at the safe angle and disabled.  It enables itself
+on the first complete, finite sample (the graph is then configured and
+active: every upstream node has published), taking the measured plate
+position as its start so the first move is bumpless.  Any non-finite input
+latches a fault: the stepper drives to ``safe_angle_deg`` at its full rate,
+diagnostics go to ERROR, and only the ``~/enable`` service (std_srvs/SetBool,
+true) re-arms it, which is logged.
+
+Parameters: the ``manifold_surface`` schema; ``lambda2``, ``form``,
+``pri_floor`` and ``model.max_kg_s`` can be changed live.
+"""
+from __future__ import annotations
+
+import math
+import time
+
+from sensor_msgs.msg import JointState
+from std_srvs.srv import SetBool
+
+from throttle_core import config as cfg
+from throttle_core.schemas import MANIFOLD_SURFACE
+
+from . import interfaces as itf
+from .base import LaggedSampler, SampleSync, ThrottleNode, main as run_node
+
+
+class ManifoldSurfaceNode(ThrottleNode):
+    def __init__(self):
+        super().__init__("manifold_surface", MANIFOLD_SURFACE)
+        self.maps = cfg.load_maps(self.params)
+        self.surface = cfg.build_manifold_surface(self.params, self.maps)
+        self.stepper = cfg.build_stepper(self.params)
+        self.enabled = False
+        self.armed = True            # enable on the first valid sample
+        self.fault: str | None = None
+        self.command_pub = self.create_publisher(JointState, itf.COMMAND, itf.DATA_QOS)
+        self.state_pub = self.create_publisher(JointState, itf.MANIFOLD_STATE, itf.DATA_QOS)
+        self.sampler = LaggedSampler(self.lockstep, self.params["model.max_kg_s"], self.process)
+        self.sync = SampleSync(("filtered", "speed_state", "plate"), self.sampler.sample)
+        self.create_subscription(JointState, itf.FILTERED,
+                                 lambda m: self.sync.put("filtered", itf.stamp_to_ns(m.header.stamp), m),
+                                 itf.DATA_QOS)
+        self.create_subscription(JointState, itf.SPEED_STATE,
+                                 lambda m: self.sync.put("speed_state", itf.stamp_to_ns(m.header.stamp), m),
+                                 itf.DATA_QOS)
+        self.create_subscription(JointState, itf.THROTTLE_POSITION,
+                                 lambda m: self.sync.put("plate", itf.stamp_to_ns(m.header.stamp), m),
+                                 itf.DATA_QOS)
+        self.create_subscription(JointState, itf.ESTIMATES, self.estimates_callback, itf.DATA_QOS)
+        self.create_service(SetBool, "~/enable", self.enable_callback)
+        self.set_health("WARN", "actuator disabled: waiting for the first valid sample")
+
+    def apply_parameters(self, params, changed):
+        super().apply_parameters(params, changed)
+        surface = cfg.build_manifold_surface(params, self.maps)
+        surface.take_state(self.surface)
+        self.surface = surface
+
+    def enable_callback(self, request, response):
+        if request.data:
+            self.get_logger().warning(f"actuator re-armed by request (fault was: {self.fault})")
+            self.fault = None
+            self.armed = True
+            response.message = "armed: enables on the next valid sample"
+        else:
+            self.enabled = False
+            self.armed = False
+            self.set_health("WARN", "actuator disabled by request")
+            response.message = "disabled: plate going to the safe angle"
+        response.success = True
+        return response
+
+    def estimates_callback(self, msg: JointState):
+        mx = itf.read_signals(msg).get("max_hat_kg_s", math.nan)
+        self.sampler.estimate(itf.stamp_to_ns(msg.header.stamp), mx)
+
+    def trip(self, reason: str):
+        if self.fault is None:
+            self.fault = reason
+        self.enabled = False
+        self.armed = False
+        self.set_health("ERROR", f"fault, plate to safe angle: {reason}")
+
+    def process(self, stamp: int, values: dict, max_hat: float):
+        started = time.monotonic()
+        self.stats.arrival(started)
+        filtered = itf.read_signals(values["filtered"])
+        mass = filtered.get("air_mass_kg", math.nan)
+        speed = filtered.get("speed_filtered_rad_s", math.nan)
+        pressure = filtered.get("manifold_pressure_pa", math.nan)
+        mass_des = itf.read_signals(values["speed_state"]).get("mass_des_kg", math.nan)
+        plate_meas = itf.joint_value(values["plate"], itf.THROTTLE_PLATE, "position")
+        valid = self.finite(mass, speed, pressure, mass_des, max_hat, plate_meas) and max_hat > 0.0
+        if not valid:
+            self.trip("non-finite input (air mass, speed, pressure, desired air mass, MAX or plate)")
+            mf = None
+        else:
+            mf = self.surface.update(mass, speed, pressure, mass_des, max_hat)
+            if self.armed and not self.enabled:
+                self.stepper.reset(plate_meas)
+                self.enabled = True
+                self.armed = False
+                self.get_logger().info("actuator enabled")
+                self.set_health("OK", "actuator enabled")
+        plate_des = float(mf["plate_des"]) if mf is not None else math.nan
+        command = float(self.stepper.update(plate_des, self.enabled)[0])
+        self.command_pub.publish(itf.joint(stamp, itf.THROTTLE_PLATE, position=command))
+        if mf is None:
+            out = [math.nan] * 7 + [max_hat, math.nan, 0.0]
+            out[6] = command
+        else:
+            out = [mf["s2"], mf["mass_des_filtered"], mf["mass_des_rate"], mf["flow_out_hat"],
+                   mf["flow_in_des"], plate_des, command, max_hat, float(mf["saturated"]),
+                   float(self.enabled)]
+        self.state_pub.publish(itf.signals(stamp, itf.MANIFOLD_STATE_SIGNALS, out))
+        self.stats.done(started)
+
+
+def main(args=None):
+    run_node(ManifoldSurfaceNode, args)
+
+
+if __name__ == "__main__":
+    main()
