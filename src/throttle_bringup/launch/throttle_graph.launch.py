@@ -35,6 +35,7 @@ def _launch_setup(context):
     skip = {role for role, flag in (("plant", "with_plant"), ("reference", "with_reference"),
                                     ("recorder", "with_recorder")) if not _truthy(arg(flag))}
     files = [str(p) for p in parameter_files(scenario or None)]
+    roles = {spec.role for spec in GRAPH} - skip
     nodes = []
     for spec in GRAPH:
         if spec.role in skip:
@@ -42,7 +43,7 @@ def _launch_setup(context):
         nodes.append(Node(
             package=spec.package, executable=spec.executable, name=spec.name,
             namespace=arg("namespace"), output="screen", emulate_tty=True,
-            parameters=files + [node_overrides(spec, lockstep, bag, arg("storage"))]))
+            parameters=files + [node_overrides(spec, lockstep, bag, arg("storage"), roles)]))
     return nodes
 
 

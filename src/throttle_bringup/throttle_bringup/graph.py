@@ -46,12 +46,20 @@ def parameter_files(scenario: str | None) -> list[Path]:
     return [config_dir() / "defaults.yaml"]
 
 
+def clock_subscribers(roles) -> int:
+    """/clock subscribers of a full lock-step graph: each sim-time node, plus the recorder's copy."""
+    nodes = [s for s in GRAPH if s.role in roles and s.role != "plant"]
+    return len(nodes) + (1 if "recorder" in roles else 0)
+
+
 def node_overrides(spec: NodeSpec, lockstep: bool, bag_path: str | None = None,
-                   storage: str = "mcap") -> dict:
+                   storage: str = "mcap", roles=("plant", "controller", "reference", "recorder")) -> dict:
     """Parameters set on top of the files: the timing mode and the recorder's bag."""
     if spec.role == "plant":
-        # The plant is the clock source: it runs on the wall clock in both modes.
-        values = {"use_sim_time": False, "lockstep": lockstep}
+        # The plant is the clock source: it runs on the wall clock in both modes, and in
+        # lock-step starts once every other node listens, so no node misses sample 0.
+        values = {"use_sim_time": False, "lockstep": lockstep,
+                  "lockstep_start_subscribers": clock_subscribers(roles) if lockstep else 0}
     else:
         values = {"use_sim_time": lockstep}
     if spec.role == "recorder":

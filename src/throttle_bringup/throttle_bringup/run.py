@@ -25,18 +25,14 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import yaml
+
 from throttle_core.parameters import ParameterError
 from throttle_core.simulator import load_scenario
 
 from .graph import DEFAULT_NAMESPACE, GRAPH, NodeSpec, executable_path, node_overrides, parameter_files
 
 STOP_TIMEOUT_S = 10.0
-
-
-def _ros_value(value) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    return str(value)
 
 
 @dataclass
@@ -79,25 +75,38 @@ class GraphRunner:
         self.processes: list[Process] = []
         self._stopping = False
 
-    def command(self, spec: NodeSpec) -> list[str]:
+    def overrides_file(self) -> Path:
+        """Write the run's own parameters (mode, bag, extra) as the last parameter file.
+
+        A file rather than ``-p``: ROS applies ``-p`` like a ``/**`` entry, which a
+        node's own section in an earlier file would override.
+        """
+        sections = {}
+        for spec in GRAPH:
+            values = node_overrides(spec, self.lockstep, self.bag.resolve(), self.storage, self.roles)
+            values.update(self.extra_params.get(spec.name, {}))
+            sections[f"/**/{spec.name}"] = {"ros__parameters": values}
+        path = self.folder / "params" / "run_overrides.yaml"
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(yaml.safe_dump(sections, sort_keys=True))
+        return path
+
+    def command(self, spec: NodeSpec, overrides: Path) -> list[str]:
         args = [str(executable_path(spec)), "--ros-args", "-r", f"__ns:={self.namespace}",
                 "-r", f"__node:={spec.name}"]
-        for path in self.files:
+        for path in [*self.files, overrides]:
             args += ["--params-file", str(path)]
-        values = node_overrides(spec, self.lockstep, self.bag.resolve(), self.storage)
-        values.update(self.extra_params.get(spec.name, {}))
-        for name, value in values.items():
-            args += ["-p", f"{name}:={_ros_value(value)}"]
         return args
 
     def start(self):
         (self.folder / "logs").mkdir(parents=True, exist_ok=True)
+        overrides = self.overrides_file()
         for spec in GRAPH:
             if spec.role not in self.roles:
                 continue
             log = self.folder / "logs" / f"{spec.name}.log"
             handle = open(log, "w")
-            popen = subprocess.Popen(self.command(spec), stdout=handle, stderr=subprocess.STDOUT,
+            popen = subprocess.Popen(self.command(spec, overrides), stdout=handle, stderr=subprocess.STDOUT,
                                      env=self.env, start_new_session=True)
             handle.close()
             self.processes.append(Process(spec, popen, log))

@@ -27,8 +27,8 @@ from .base import SampleSync, ThrottleNode, main as run_node
 
 
 class AdaptationNode(ThrottleNode):
-    def __init__(self):
-        super().__init__("adaptation", ADAPTATION)
+    def __init__(self, **kwargs):
+        super().__init__("adaptation", ADAPTATION, **kwargs)
         self.ct, self.max = cfg.build_adaptation(self.params)
         self.pub = self.create_publisher(JointState, itf.ESTIMATES, itf.DATA_QOS)
         self.sync = SampleSync(("speed_state", "manifold_state"), self.sample_callback)

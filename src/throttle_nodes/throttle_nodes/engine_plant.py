@@ -44,8 +44,8 @@ WATCHDOG_PERIODS = 3
 class EnginePlantNode(ThrottleNode):
     """The plant, sampled every period; see the module docstring."""
 
-    def __init__(self):
-        super().__init__("engine_plant", ENGINE_PLANT)
+    def __init__(self, **kwargs):
+        super().__init__("engine_plant", ENGINE_PLANT, **kwargs)
         p = self.params
         self.maps = cfg.load_maps(p)
         self.plant = cfg.build_plant(p, self.maps)
@@ -72,8 +72,9 @@ class EnginePlantNode(ThrottleNode):
         if p["lockstep"]:
             self._clock_pub = self.create_publisher(ClockMsg, itf.CLOCK, itf.CLOCK_QOS)
             self._waiting_since = time.monotonic()
+            self._started = False
+            self._start_timer = self.create_timer(0.02, self.start_callback, clock=self._steady)
             self.create_timer(0.05, self.lockstep_watchdog_callback, clock=self._steady)
-            self.publish_sample()
         else:
             self._t0_ns = self._steady.now().nanoseconds
             self.create_timer(self.period_s, self.realtime_callback, clock=self._steady)
@@ -127,6 +128,20 @@ class EnginePlantNode(ThrottleNode):
             self.get_logger().info(f"run complete: {self.k} samples, {self.missed} missed commands")
 
     # --------------------------------------------------------- lock-step
+    def start_callback(self):
+        """Publish sample 0 once the graph listens (every node on /clock), or at the timeout."""
+        wanted = self.params["lockstep_start_subscribers"]
+        have = self.count_subscribers(itf.CLOCK)
+        waited = time.monotonic() - self._waiting_since
+        if have < wanted and waited < STARTUP_TIMEOUT_S:
+            return
+        if have < wanted:
+            self.set_health("WARN", f"starting with {have} of {wanted} /clock subscribers")
+        self._start_timer.cancel()
+        self._started = True
+        self._waiting_since = time.monotonic()
+        self.publish_sample()
+
     def command_callback(self, msg: JointState):
         stamp = itf.stamp_to_ns(msg.header.stamp)
         value = itf.joint_value(msg, itf.THROTTLE_PLATE, "position")
@@ -135,7 +150,7 @@ class EnginePlantNode(ThrottleNode):
                 self.command_stamp, self._latest_command = stamp, value
                 self.stats.done(self._sample_wall, time.monotonic() - self._sample_wall)
             return
-        if self.finished or stamp != self._sample_stamp:
+        if self.finished or not self._started or stamp != self._sample_stamp:
             return                          # an old or repeated command
         self.stats.done(self._sample_wall, time.monotonic() - self._sample_wall)
         self.advance(value)
@@ -144,7 +159,7 @@ class EnginePlantNode(ThrottleNode):
             self.publish_sample()
 
     def lockstep_watchdog_callback(self):
-        if self.finished:
+        if self.finished or not self._started:
             return
         limit = STARTUP_TIMEOUT_S if self.k == 0 else self.params["lockstep_timeout_s"]
         if time.monotonic() - self._waiting_since > limit:

@@ -35,8 +35,8 @@ from .base import LaggedSampler, SampleSync, ThrottleNode, main as run_node
 
 
 class ManifoldSurfaceNode(ThrottleNode):
-    def __init__(self):
-        super().__init__("manifold_surface", MANIFOLD_SURFACE)
+    def __init__(self, **kwargs):
+        super().__init__("manifold_surface", MANIFOLD_SURFACE, **kwargs)
         self.maps = cfg.load_maps(self.params)
         self.surface = cfg.build_manifold_surface(self.params, self.maps)
         self.stepper = cfg.build_stepper(self.params)

@@ -66,8 +66,8 @@ def bag_qos(qos: QoSProfile) -> Qos:
 
 
 class RecorderNode(ThrottleNode):
-    def __init__(self):
-        super().__init__("recorder", RECORDER)
+    def __init__(self, **kwargs):
+        super().__init__("recorder", RECORDER, **kwargs)
         p = self.params
         if not p["bag_path"]:
             raise ConfigurationError("recorder: bag_path is required")

@@ -42,8 +42,8 @@ def invalid_reason(values: dict) -> str | None:
 
 
 class SensorFiltersNode(ThrottleNode):
-    def __init__(self):
-        super().__init__("sensor_filters", SENSOR_FILTERS)
+    def __init__(self, **kwargs):
+        super().__init__("sensor_filters", SENSOR_FILTERS, **kwargs)
         self.maps = cfg.load_maps(self.params)
         self.speed_filter = cfg.build_speed_filter(self.params)
         self.pub = self.create_publisher(JointState, itf.FILTERED, itf.DATA_QOS)

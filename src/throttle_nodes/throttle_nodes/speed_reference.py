@@ -29,8 +29,8 @@ from .base import ThrottleNode, main as run_node
 
 
 class SpeedReferenceNode(ThrottleNode):
-    def __init__(self):
-        super().__init__("speed_reference", SPEED_REFERENCE)
+    def __init__(self, **kwargs):
+        super().__init__("speed_reference", SPEED_REFERENCE, **kwargs)
         self.reference = cfg.build_reference(self.params)
         self.offsets = cfg.preview_offsets(self.params)
         self.t0: int | None = None

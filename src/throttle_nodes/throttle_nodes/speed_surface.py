@@ -45,8 +45,8 @@ def reference_from_msg(msg: JointTrajectory):
 
 
 class SpeedSurfaceNode(ThrottleNode):
-    def __init__(self):
-        super().__init__("speed_surface", SPEED_SURFACE)
+    def __init__(self, **kwargs):
+        super().__init__("speed_surface", SPEED_SURFACE, **kwargs)
         self.maps = cfg.load_maps(self.params)
         self.surface = cfg.build_speed_surface(self.params, self.maps)
         self.pub = self.create_publisher(JointState, itf.SPEED_STATE, itf.DATA_QOS)
