@@ -23,11 +23,16 @@ install/.built: $(VENV)/.installed $(SOURCES)
 	    --build-base build --install-base install --event-handlers console_cohesion- console_stderr- summary-
 	touch $@
 
-## Offline closed loop of the default scenario (no ROS), with its error table.
-simulate: install/.built
-	$(WITH_ENV) python -m throttle_core.run_scenario $(SCENARIO)
+export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 
-run: simulate
+## The default scenario through the real node graph (lock-step), recorded to a bag under
+## bags/, then its error table, metrics.json and figure computed from the bag.
+run: install/.built
+	$(WITH_ENV) python -m throttle_bringup.run $(SCENARIO)
+
+## The same scenario through the offline simulator (no ROS), with the PI baseline beside it.
+simulate: install/.built
+	$(WITH_ENV) python -m throttle_core.run_scenario $(SCENARIO) --pi
 
 test: install/.built
 	$(WITH_ENV) python -m pytest -q tests

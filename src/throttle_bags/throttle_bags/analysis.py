@@ -107,11 +107,12 @@ def table_row(source: str, metrics: dict) -> dict:
     return row
 
 
-def analyse_run(folder, scenario, print_table: bool = True) -> dict:
-    """Read ``folder/bag``, write ``folder/metrics.json``, print the error table."""
+def analyse_run(folder, scenario, print_table: bool = True, figure: bool = True) -> dict:
+    """Read ``folder/bag``; write ``folder/metrics.json`` and the figure; print the error table."""
     folder = Path(folder)
     data = read_bag(folder / "bag")
-    metrics = run_metrics(bag_arrays(data), scenario)
+    arrays = bag_arrays(data)
+    metrics = run_metrics(arrays, scenario)
     metrics["topics"] = {topic: len(sig) for topic, sig in sorted(data.items())}
     diag = diagnostics_summary(data)
     if "engine_plant" in diag:
@@ -119,6 +120,9 @@ def analyse_run(folder, scenario, print_table: bool = True) -> dict:
         metrics["timing"] = {k: float(v) for k, v in plant.items()
                              if k.startswith(("latency", "period", "missed", "samples"))}
     metrics["diagnostics"] = {k: {"level": v["level"], "message": v["message"]} for k, v in diag.items()}
+    if figure:
+        from .figures import plot_run
+        metrics["figure"] = str(plot_run(arrays, scenario, folder / f"{scenario.name}.png"))
     (folder / "metrics.json").write_text(json.dumps(metrics, indent=2, default=float) + "\n")
     if print_table:
         print(f"Tracking error of the true speed after {scenario.settle_time:.1f} s, from the bag "
@@ -130,4 +134,6 @@ def analyse_run(folder, scenario, print_table: bool = True) -> dict:
                   f"p99 {t.get('latency_p99_ms', math.nan):.2f} ms, "
                   f"max {t.get('latency_max_ms', math.nan):.2f} ms")
         print(f"metrics: {folder / 'metrics.json'}")
+        if figure:
+            print(f"figure:  {metrics['figure']}")
     return metrics

@@ -46,10 +46,21 @@ def parameter_files(scenario: str | None) -> list[Path]:
     return [config_dir() / "defaults.yaml"]
 
 
-def clock_subscribers(roles) -> int:
-    """/clock subscribers of a full lock-step graph: each sim-time node, plus the recorder's copy."""
+#: Nodes that subscribe to engine/speed (besides the recorder).
+SPEED_SUBSCRIBERS = ("sensor_filters", "speed_reference")
+
+
+def start_subscribers(roles, lockstep: bool) -> int:
+    """How many subscribers the plant waits for before its first sample.
+
+    Lock-step: every sim-time node listens on /clock, the recorder twice (its
+    clock and its recording).  Real time: the engine/speed subscribers.
+    """
     nodes = [s for s in GRAPH if s.role in roles and s.role != "plant"]
-    return len(nodes) + (1 if "recorder" in roles else 0)
+    recorder = 1 if "recorder" in roles else 0
+    if lockstep:
+        return len(nodes) + recorder
+    return sum(1 for s in nodes if s.name in SPEED_SUBSCRIBERS) + recorder
 
 
 def node_overrides(spec: NodeSpec, lockstep: bool, bag_path: str | None = None,
@@ -59,7 +70,7 @@ def node_overrides(spec: NodeSpec, lockstep: bool, bag_path: str | None = None,
         # The plant is the clock source: it runs on the wall clock in both modes, and in
         # lock-step starts once every other node listens, so no node misses sample 0.
         values = {"use_sim_time": False, "lockstep": lockstep,
-                  "lockstep_start_subscribers": clock_subscribers(roles) if lockstep else 0}
+                  "start_subscribers": start_subscribers(roles, lockstep)}
     else:
         values = {"use_sim_time": lockstep}
     if spec.role == "recorder":

@@ -176,12 +176,22 @@ class EngineMaps:
         return pressure * self.manifold_volume / (R_AIR * temperature)
 
     # ------------------------------------------------------ two-dim. tables
+    def __post_init__(self):
+        # Per-cell coefficients of the bilinear interpolant, c0 + c1*fm + c2*fw + c3*fw*fm:
+        # one indexing operation per evaluation instead of four.
+        for name in ("net_torque", "cylinder_flow"):
+            t = getattr(self, name)
+            coeffs = np.stack([t[:-1, :-1], t[:-1, 1:] - t[:-1, :-1], t[1:, :-1] - t[:-1, :-1],
+                               t[1:, 1:] - t[1:, :-1] - t[:-1, 1:] + t[:-1, :-1]], axis=-1)
+            object.__setattr__(self, f"_{name}_cells", coeffs)
+
     def _bilinear(self, table, speed, mass):
         i, fw = _cell(self.speed_grid, np.asarray(speed, dtype=float))
         j, fm = _cell(self.mass_grid, np.asarray(mass, dtype=float))
-        low = table[i, j] + fm * (table[i, j + 1] - table[i, j])
-        high = table[i + 1, j] + fm * (table[i + 1, j + 1] - table[i + 1, j])
-        return low + fw * (high - low)
+        cells = self._net_torque_cells if table is self.net_torque else self._cylinder_flow_cells
+        c = cells[i, j]
+        c0, c1, c2, c3 = c[..., 0], c[..., 1], c[..., 2], c[..., 3]
+        return c0 + fm * c1 + fw * (c2 + fm * c3)
 
     def torque(self, speed, mass):
         """``T'_net(w, m_a)`` [N m] at ``C_t = 1`` (eq 27)."""

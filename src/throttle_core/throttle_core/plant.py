@@ -139,7 +139,9 @@ class EnginePlant:
         """
         speed, mass = x
         plate, torque_delayed, load = u
-        torque = np.where(np.isnan(torque_delayed), self.net_torque(speed, mass), torque_delayed)
+        undelayed = np.isnan(torque_delayed)
+        torque = (np.where(undelayed, self.net_torque(speed, mass), torque_delayed)
+                  if undelayed.any() else torque_delayed)
         dspeed = (torque - load) / self.inertia
         dmass = self.flow_in(plate, mass) - self.maps.flow_out(speed, mass)
         return np.stack([dspeed, dmass])

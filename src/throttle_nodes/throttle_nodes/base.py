@@ -286,13 +286,20 @@ class ThrottleNode(Node):
 
 
 def _executor():
-    kind = os.environ.get("THROTTLE_EXECUTOR", "single")
+    """The executor named by ``$THROTTLE_EXECUTOR``: events (default), single or multi.
+
+    rclpy 7.1's EventsExecutor halves the graph's per-hop latency against the
+    SingleThreadedExecutor on this workload (see benchmarks/graph_timing.py).
+    """
+    kind = os.environ.get("THROTTLE_EXECUTOR", "events")
     if kind == "events":
         from rclpy.experimental import EventsExecutor
         return EventsExecutor()
     if kind == "multi":
         from rclpy.executors import MultiThreadedExecutor
         return MultiThreadedExecutor(num_threads=2)
+    if kind != "single":
+        raise ConfigurationError(f"THROTTLE_EXECUTOR must be events, single or multi, not {kind!r}")
     return SingleThreadedExecutor()
 
 
@@ -301,8 +308,8 @@ def main(node_class, args=None):
     rclpy.init(args=args)
     node = None
     try:
-        node = node_class()
         executor = _executor()
+        node = node_class()
         executor.add_node(node)
         while rclpy.ok() and not getattr(node, "finished", False):
             executor.spin_once(timeout_sec=0.1)

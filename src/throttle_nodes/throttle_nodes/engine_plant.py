@@ -69,16 +69,13 @@ class EnginePlantNode(ThrottleNode):
         }
         self.create_subscription(JointState, itf.COMMAND, self.command_callback, itf.DATA_QOS)
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._started = False
+        self._waiting_since = time.monotonic()
         if p["lockstep"]:
             self._clock_pub = self.create_publisher(ClockMsg, itf.CLOCK, itf.CLOCK_QOS)
-            self._waiting_since = time.monotonic()
-            self._started = False
-            self._start_timer = self.create_timer(0.02, self.start_callback, clock=self._steady)
             self.create_timer(0.05, self.lockstep_watchdog_callback, clock=self._steady)
-        else:
-            self._t0_ns = self._steady.now().nanoseconds
-            self.create_timer(self.period_s, self.realtime_callback, clock=self._steady)
-        self.set_health("OK", "running")
+        self._start_timer = self.create_timer(0.02, self.start_callback, clock=self._steady)
+        self.set_health("OK", "waiting for the graph")
 
     # ---------------------------------------------------------- samples
     def stamp_ns(self) -> int:
@@ -129,18 +126,29 @@ class EnginePlantNode(ThrottleNode):
 
     # --------------------------------------------------------- lock-step
     def start_callback(self):
-        """Publish sample 0 once the graph listens (every node on /clock), or at the timeout."""
-        wanted = self.params["lockstep_start_subscribers"]
-        have = self.count_subscribers(itf.CLOCK)
-        waited = time.monotonic() - self._waiting_since
-        if have < wanted and waited < STARTUP_TIMEOUT_S:
+        """Start sampling once the graph listens, or at the start-up timeout.
+
+        Listening: a throttle/command publisher exists and ``start_subscribers``
+        nodes subscribe to /clock (lock-step: every sim-time node) or to
+        engine/speed (real time).
+        """
+        wanted = self.params["start_subscribers"]
+        topic = itf.CLOCK if self.params["lockstep"] else itf.SPEED
+        have = self.count_subscribers(topic)
+        ready = have >= wanted and (wanted == 0 or self.count_publishers(itf.COMMAND) > 0)
+        if not ready and time.monotonic() - self._waiting_since < STARTUP_TIMEOUT_S:
             return
-        if have < wanted:
-            self.set_health("WARN", f"starting with {have} of {wanted} /clock subscribers")
+        if not ready:
+            self.set_health("WARN", f"starting with {have} of {wanted} subscribers on {topic}")
+        else:
+            self.set_health("OK", "running")
         self._start_timer.cancel()
         self._started = True
         self._waiting_since = time.monotonic()
-        self.publish_sample()
+        if self.params["lockstep"]:
+            self.publish_sample()
+        else:
+            self.create_timer(self.period_s, self.realtime_callback, clock=self._steady)
 
     def command_callback(self, msg: JointState):
         stamp = itf.stamp_to_ns(msg.header.stamp)
