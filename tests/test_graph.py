@@ -111,7 +111,9 @@ def test_live_parameter_change_takes_effect(tmp_path):
     state = {"sent": False}
 
     def on_speed(msg):
-        if not state["sent"] and itf.stamp_to_ns(msg.header.stamp) >= 500_000_000:
+        # a request sent before the service is discovered would be lost: wait until it is
+        if not state["sent"] and itf.stamp_to_ns(msg.header.stamp) >= 500_000_000 \
+                and client.services_are_ready():
             state["sent"] = True
             client.set_parameters([Parameter("lambda1", value=4.0)])
 
@@ -121,7 +123,7 @@ def test_live_parameter_change_takes_effect(tmp_path):
     spinner = threading.Thread(target=lambda: [executor.spin_once(0.01) for _ in iter(done.is_set, True)])
     spinner.start()
     try:
-        data = run_graph(tmp_path / "live", extra={"engine_plant": {"duration_s": 5.0}}, domain=domain)
+        data = run_graph(tmp_path / "live", extra={"engine_plant": {"duration_s": 8.0}}, domain=domain)
     finally:
         done.set()
         spinner.join()

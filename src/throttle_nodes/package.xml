@@ -10,6 +10,7 @@
   <license>Apache-2.0</license>
 
   <exec_depend>throttle_core</exec_depend>
+  <exec_depend>throttle_bags</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>std_srvs</exec_depend>

@@ -46,31 +46,14 @@ def parameter_files(scenario: str | None) -> list[Path]:
     return [config_dir() / "defaults.yaml"]
 
 
-#: Nodes that subscribe to engine/speed (besides the recorder).
-SPEED_SUBSCRIBERS = ("sensor_filters", "speed_reference")
-
-
-def start_subscribers(roles, lockstep: bool) -> int:
-    """How many subscribers the plant waits for before its first sample.
-
-    Lock-step: every sim-time node listens on /clock, the recorder twice (its
-    clock and its recording).  Real time: the engine/speed subscribers.
-    """
-    nodes = [s for s in GRAPH if s.role in roles and s.role != "plant"]
-    recorder = 1 if "recorder" in roles else 0
-    if lockstep:
-        return len(nodes) + recorder
-    return sum(1 for s in nodes if s.name in SPEED_SUBSCRIBERS) + recorder
-
-
 def node_overrides(spec: NodeSpec, lockstep: bool, bag_path: str | None = None,
                    storage: str = "mcap", roles=("plant", "controller", "reference", "recorder")) -> dict:
     """Parameters set on top of the files: the timing mode and the recorder's bag."""
     if spec.role == "plant":
-        # The plant is the clock source: it runs on the wall clock in both modes, and in
-        # lock-step starts once every other node listens, so no node misses sample 0.
+        # The plant is the clock source: it runs on the wall clock in both modes, and
+        # starts once every other node reports its inputs connected.
         values = {"use_sim_time": False, "lockstep": lockstep,
-                  "start_subscribers": start_subscribers(roles, lockstep)}
+                  "start_nodes": ",".join(s.name for s in GRAPH if s.role in roles and s.role != "plant")}
     else:
         values = {"use_sim_time": lockstep}
     if spec.role == "recorder":

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -83,11 +84,14 @@ class GraphRunner:
         """
         sections = {}
         for spec in GRAPH:
-            values = node_overrides(spec, self.lockstep, self.bag.resolve(), self.storage, self.roles)
+            values = node_overrides(spec, self.lockstep, self.bag, self.storage, self.roles)
             values.update(self.extra_params.get(spec.name, {}))
             sections[f"/**/{spec.name}"] = {"ros__parameters": values}
-        path = self.folder / "params" / "run_overrides.yaml"
-        path.parent.mkdir(parents=True, exist_ok=True)
+        folder = self.folder / "params"
+        folder.mkdir(parents=True, exist_ok=True)
+        for i, source in enumerate(self.files):      # the run keeps its own copy of its parameters
+            shutil.copyfile(source, folder / f"{i}_{Path(source).name}")
+        path = folder / f"{len(self.files)}_run_overrides.yaml"
         path.write_text(yaml.safe_dump(sections, sort_keys=True))
         return path
 

@@ -44,6 +44,11 @@ class LoadProfile:
         return self.torque + extra + self.speed_coefficient * (np.asarray(speed) - self.speed_ref)
 
 
+def samples_in(duration: float, sample_period: float) -> int:
+    """Samples of a run of ``duration`` s: ``t_k = k*h`` for every ``t_k < duration``."""
+    return int(math.ceil(duration / sample_period - 1e-9))
+
+
 def cycle_delay(speed, fuel_delay, cycles, max_delay=0.3):
     """Throttle-to-torque delay ``t_fuel + cycles*4*pi/w`` [s], capped at ``max_delay``."""
     speed = np.maximum(np.asarray(speed, dtype=float), 1.0)

@@ -35,9 +35,8 @@ ENGINE_PLANT = Schema("engine_plant", (
           "for this one has arrived (sim time, deterministic)", read_only=True),
     Param("lockstep_timeout_s", 2.0, "Wall time to wait for the throttle in lock-step "
           "before the plant applies the safe throttle [s]", low=0.01, high=60.0),
-    Param("start_subscribers", 0, "Wait before the first sample until a throttle/command "
-          "publisher exists and /clock (lock-step) or engine/speed (real time) has this many "
-          "subscribers: the graph is listening", low=0, high=1000, read_only=True),
+    Param("start_nodes", "", "Comma-separated nodes that must report their inputs connected "
+          "(on /diagnostics) before the first sample; empty: start at once", read_only=True),
     Param("seed", 1, "Seed of the sensor noise", low=0, high=2 ** 31 - 1, read_only=True),
     Param("initial_speed_rpm", 3000.0, "Initial engine speed, in equilibrium [rpm]",
           low=300.0, high=6500.0, read_only=True),

@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from . import config as cfg
+from .plant import samples_in
 from .sensors import SensorNoise, measure
 from .units import deg_to_rad, rpm_to_rad_s
 
@@ -93,7 +94,7 @@ def simulate(scenario: Scenario, *, controller: str | None = None, n: int = 1,
     pp = p["engine_plant"]
     controller = controller or p["analysis"]["controller"]
     h = pp["sample_period_s"]
-    steps = int(round((scenario.duration if duration is None else duration) / h))
+    steps = samples_in(scenario.duration if duration is None else duration, h)
     maps = cfg.load_maps(pp)
     plant = cfg.build_plant(pp, maps, n=n, overrides=truth)
     plant.reset(rpm_to_rad_s(pp["initial_speed_rpm"]))

@@ -38,6 +38,7 @@ class AdaptationNode(ThrottleNode):
         self.create_subscription(JointState, itf.MANIFOLD_STATE,
                                  lambda m: self.sync.put("manifold_state", itf.stamp_to_ns(m.header.stamp), m),
                                  itf.DATA_QOS)
+        self.watch_inputs((itf.SPEED_STATE, itf.MANIFOLD_STATE))
         self.set_health("OK", f"C_t law {self.ct.law}, MAX law {self.max.law}")
 
     def apply_parameters(self, params, changed):

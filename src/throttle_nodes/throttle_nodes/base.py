@@ -202,6 +202,26 @@ class ThrottleNode(Node):
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(1.0, self._diagnostics_callback, clock=self._wall)
         self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.inputs_connected = False
+        self._inputs: tuple = ()
+        self._inputs_timer = None
+
+    # ------------------------------------------------------------ inputs
+    def watch_inputs(self, topics):
+        """Report ``inputs_connected`` once every topic in ``topics`` has a publisher.
+
+        The plant starts its first sample only when every node of the graph
+        reports its inputs connected (on /diagnostics, sent at once when it
+        becomes true), so no node misses the start of a run to slow discovery.
+        """
+        self._inputs = tuple(self.resolve_topic_name(t) for t in topics)
+        self._inputs_timer = self.create_timer(0.05, self._inputs_callback, clock=self._wall)
+
+    def _inputs_callback(self):
+        if all(self.count_publishers(t) > 0 for t in self._inputs):
+            self.inputs_connected = True
+            self._inputs_timer.cancel()
+            self._diagnostics_callback()
 
     # ------------------------------------------------------------ params
     def _declare_schema(self) -> dict:
@@ -261,7 +281,7 @@ class ThrottleNode(Node):
         self._health = (level, message)
 
     def diagnostic_values(self) -> dict:
-        return {**self.stats.values(), **self._extra_diag}
+        return {**self.stats.values(), **self._extra_diag, "inputs_connected": self.inputs_connected}
 
     def _diagnostics_callback(self):
         status = DiagnosticStatus()

@@ -27,9 +27,11 @@ import time
 
 from rclpy.clock import Clock, ClockType
 from rosgraph_msgs.msg import Clock as ClockMsg
+from diagnostic_msgs.msg import DiagnosticArray
 from sensor_msgs.msg import FluidPressure, JointState, Temperature
 
 from throttle_core import config as cfg
+from throttle_core.plant import samples_in
 from throttle_core.schemas import ENGINE_PLANT
 from throttle_core.sensors import SensorNoise, measure
 from throttle_core.units import rpm_to_rad_s
@@ -74,6 +76,11 @@ class EnginePlantNode(ThrottleNode):
         if p["lockstep"]:
             self._clock_pub = self.create_publisher(ClockMsg, itf.CLOCK, itf.CLOCK_QOS)
             self.create_timer(0.05, self.lockstep_watchdog_callback, clock=self._steady)
+        self._waiting_for = {n.strip() for n in p["start_nodes"].split(",") if n.strip()}
+        self._ready: set = set()
+        if self._waiting_for:
+            self.create_subscription(DiagnosticArray, itf.DIAGNOSTICS, self.diagnostics_callback,
+                                     itf.DIAGNOSTICS_QOS)
         self._start_timer = self.create_timer(0.02, self.start_callback, clock=self._steady)
         self.set_health("OK", "waiting for the graph")
 
@@ -120,26 +127,32 @@ class EnginePlantNode(ThrottleNode):
         self.plant.step(plate_command)
         self.k += 1
         duration = self.params["duration_s"]
-        if duration > 0.0 and self.k * self.period_s >= duration - 1e-9:
+        if duration > 0.0 and self.k >= samples_in(duration, self.period_s):
             self.finished = True
             self.get_logger().info(f"run complete: {self.k} samples, {self.missed} missed commands")
 
     # --------------------------------------------------------- lock-step
-    def start_callback(self):
-        """Start sampling once the graph listens, or at the start-up timeout.
+    def diagnostics_callback(self, msg: DiagnosticArray):
+        namespace = self.get_namespace().rstrip("/")
+        for status in msg.status:
+            ns, _, name = status.name.rpartition("/")
+            if ns == namespace and name in self._waiting_for and any(
+                    kv.key == "inputs_connected" and kv.value == "True" for kv in status.values):
+                self._ready.add(name)
 
-        Listening: a throttle/command publisher exists and ``start_subscribers``
-        nodes subscribe to /clock (lock-step: every sim-time node) or to
-        engine/speed (real time).
+    def start_callback(self):
+        """Start sampling once every node of ``start_nodes`` has its inputs connected.
+
+        Each node reports on /diagnostics when all its input topics have a
+        publisher; waiting for that (or the start-up timeout) means no node
+        misses the start of a run while DDS discovery catches up.
         """
-        wanted = self.params["start_subscribers"]
-        topic = itf.CLOCK if self.params["lockstep"] else itf.SPEED
-        have = self.count_subscribers(topic)
-        ready = have >= wanted and (wanted == 0 or self.count_publishers(itf.COMMAND) > 0)
+        missing = self._waiting_for - self._ready
+        ready = not missing and (not self._waiting_for or self.count_publishers(itf.COMMAND) > 0)
         if not ready and time.monotonic() - self._waiting_since < STARTUP_TIMEOUT_S:
             return
         if not ready:
-            self.set_health("WARN", f"starting with {have} of {wanted} subscribers on {topic}")
+            self.set_health("WARN", f"starting before {sorted(missing)} reported ready")
         else:
             self.set_health("OK", "running")
         self._start_timer.cancel()

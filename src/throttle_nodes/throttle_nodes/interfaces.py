@@ -34,9 +34,10 @@ from sensor_msgs.msg import JointState
 
 DATA_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
                       depth=200, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-#: /clock as ROS publishes it (rosgraph clock QoS: best effort would drop ticks in lock-step).
+#: /clock: reliable and transient-local like the data (a recorder that matches late still
+#: gets every tick); rclpy's own best-effort /clock subscriptions are compatible with it.
 CLOCK_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
-                       depth=10, durability=DurabilityPolicy.VOLATILE)
+                       depth=200, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 DIAGNOSTICS_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
                              history=HistoryPolicy.KEEP_LAST, depth=50,
                              durability=DurabilityPolicy.VOLATILE)
@@ -119,7 +120,7 @@ TOPICS = (
           "name=[throttle_plate], position [rad] (after the stepper)", "manifold_surface",
           "engine_plant (or the real throttle driver)"),
     Topic(CLOCK, "rosgraph_msgs/msg/Clock", "clock (sample time)", "engine_plant (lock-step only)",
-          "every node (use_sim_time)", qos="reliable, keep-last 10, volatile"),
+          "every node (use_sim_time)"),
     Topic(DIAGNOSTICS, "diagnostic_msgs/msg/DiagnosticArray",
           "one status per node: loop period, jitter, compute time, latency, missed deadlines, health",
           "every node", "(monitoring)", rate="1 Hz", qos="reliable, keep-last 50, volatile"),

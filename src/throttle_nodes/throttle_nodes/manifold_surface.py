@@ -58,6 +58,7 @@ class ManifoldSurfaceNode(ThrottleNode):
                                  itf.DATA_QOS)
         self.create_subscription(JointState, itf.ESTIMATES, self.estimates_callback, itf.DATA_QOS)
         self.create_service(SetBool, "~/enable", self.enable_callback)
+        self.watch_inputs((itf.FILTERED, itf.SPEED_STATE, itf.THROTTLE_POSITION, itf.ESTIMATES))
         self.set_health("WARN", "actuator disabled: waiting for the first valid sample")
 
     def apply_parameters(self, params, changed):

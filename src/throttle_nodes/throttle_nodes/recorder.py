@@ -1,9 +1,11 @@
 """Recorder node: every topic of the graph into a rosbag2 bag, written with ``rosbags``.
 
-It discovers topics every ``discovery_period_s`` (those under the node's
+At start it subscribes to every topic of the graph's table (known types and
+QoS: nothing of a short run is missed while discovery catches up); then it
+discovers topics every ``discovery_period_s`` (those under the node's
 namespace, plus ``/clock`` and ``/diagnostics``; or exactly ``topics``, a
-comma-separated list) and subscribes to each with a QoS compatible with its
-publishers, as ``ros2 bag record`` does: reliable only if every publisher is
+comma-separated list) and subscribes to each new one with a QoS compatible
+with its publishers, as ``ros2 bag record`` does: reliable only if every publisher is
 reliable, transient-local only if every publisher is.  Messages are stored
 serialised as they arrive (no deserialisation), stamped with the receive time
 of the node's clock (sim time under ``use_sim_time``), with the publishers'
@@ -17,16 +19,11 @@ time, so a SIGKILL loses at most the open part.
 """
 from __future__ import annotations
 
-import importlib
-from pathlib import Path
 
 from rclpy.clock import Clock, ClockType
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness, QosReliability,
-                                QosTime)
-from rosbags.rosbag2 import StoragePlugin, Writer
-from rosbags.typesys import Stores, get_typestore
 
+from throttle_bags.bagio import BagWriter, message_class, qos as bag_qos
 from throttle_core.parameters import Param, Schema
 
 from . import interfaces as itf
@@ -39,30 +36,24 @@ RECORDER = Schema("recorder", (
           read_only=True),
     Param("exclude_topics", "/rosout,/parameter_events", "Comma-separated topics never recorded",
           read_only=True),
+    Param("graph_topics", True, "Subscribe at start to every topic of the graph's table "
+          "(known types and QoS), before discovery finds them: nothing of a short run is missed",
+          read_only=True),
     Param("discovery_period_s", 0.2, "How often new topics are looked for [s]", low=0.01, high=60.0),
     Param("split_duration_s", 0.0, "Close the bag and start a new part every this many "
           "seconds of receive time; 0 writes one bag", low=0.0, high=1e6, read_only=True),
 ))
 
-_TIME_ZERO = QosTime(sec=0, nsec=0)
-_TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
+
+def offered_qos(profile: QoSProfile):
+    """An rclpy QoS profile as the bag's metadata records it."""
+    return bag_qos(profile.reliability == ReliabilityPolicy.RELIABLE,
+                   profile.durability == DurabilityPolicy.TRANSIENT_LOCAL, profile.depth,
+                   profile.history != HistoryPolicy.KEEP_ALL)
 
 
-def message_class(type_name: str):
-    """'sensor_msgs/msg/JointState' -> the Python class."""
-    package, kind, name = type_name.split("/")
-    return getattr(importlib.import_module(f"{package}.{kind}"), name)
-
-
-def bag_qos(qos: QoSProfile) -> Qos:
-    return Qos(history=QosHistory.KEEP_LAST if qos.history == HistoryPolicy.KEEP_LAST else QosHistory.KEEP_ALL,
-               depth=int(qos.depth),
-               reliability=(QosReliability.RELIABLE if qos.reliability == ReliabilityPolicy.RELIABLE
-                            else QosReliability.BEST_EFFORT),
-               durability=(QosDurability.TRANSIENT_LOCAL if qos.durability == DurabilityPolicy.TRANSIENT_LOCAL
-                           else QosDurability.VOLATILE),
-               deadline=_TIME_ZERO, lifespan=_TIME_ZERO, liveliness=QosLiveliness.AUTOMATIC,
-               liveliness_lease_duration=_TIME_ZERO, avoid_ros_namespace_conventions=False)
+#: Subscription depth: the recorder may fall this many messages behind before it loses any.
+RECORD_DEPTH = 1000
 
 
 class RecorderNode(ThrottleNode):
@@ -71,48 +62,23 @@ class RecorderNode(ThrottleNode):
         p = self.params
         if not p["bag_path"]:
             raise ConfigurationError("recorder: bag_path is required")
-        self.root = Path(p["bag_path"])
-        self.storage = StoragePlugin.MCAP if p["storage"] == "mcap" else StoragePlugin.SQLITE3
         self.wanted = {t.strip() for t in p["topics"].split(",") if t.strip()}
         self.excluded = {t.strip() for t in p["exclude_topics"].split(",") if t.strip()}
         self.subscriptions_by_topic: dict = {}
-        self.topic_info: dict = {}          # topic -> (type, [Qos])
-        self.writer: Writer | None = None
-        self.connections: dict = {}
-        self.part = 0
-        self.part_start_ns: int | None = None
-        self.messages = 0
-        self.split_ns = int(p["split_duration_s"] * 1e9)
-        self._open_writer()
+        try:
+            self.bag = BagWriter(p["bag_path"], p["storage"], int(p["split_duration_s"] * 1e9))
+        except Exception as exc:  # noqa: BLE001 - rosbags raises its own WriterError, OSError
+            raise ConfigurationError(f"recorder: cannot write the bag {p['bag_path']}: {exc}") from None
+        if p["graph_topics"]:
+            self.watch_inputs(self.subscribe_graph_topics())
         self.create_timer(p["discovery_period_s"], self.discovery_callback,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.discovery_callback()
-        self.set_health("OK", f"recording to {self.root.name}")
-
-    # ------------------------------------------------------------- bag
-    def _bag_dir(self) -> Path:
-        return self.root / f"part_{self.part:04d}" if self.split_ns > 0 else self.root
-
-    def _open_writer(self):
-        path = self._bag_dir()
-        self.writer = Writer(path, version=8, storage_plugin=self.storage)
-        self.writer.open()
-        self.connections = {}
-        for topic, (type_name, qos) in self.topic_info.items():
-            self._add_connection(topic, type_name, qos)
-
-    def _add_connection(self, topic, type_name, qos):
-        self.connections[topic] = self.writer.add_connection(
-            topic, type_name, typestore=_TYPESTORE, offered_qos_profiles=qos)
-
-    def close(self):
-        if self.writer is not None:
-            self.writer.close()
-            self.writer = None
+        self.set_health("OK", f"recording to {self.bag.root.name}")
 
     def on_shutdown(self):
-        self.close()
-        self.get_logger().info(f"bag closed: {self.messages} messages in {self.root}")
+        self.bag.close()
+        self.get_logger().info(f"bag closed: {self.bag.count} messages in {self.bag.root}")
 
     # -------------------------------------------------------- discovery
     def _in_graph(self, topic: str) -> bool:
@@ -122,6 +88,34 @@ class RecorderNode(ThrottleNode):
             return topic in self.wanted or topic.lstrip("/") in self.wanted
         namespace = self.get_namespace().rstrip("/") + "/"
         return topic.startswith(namespace) or topic in (itf.CLOCK, itf.DIAGNOSTICS)
+
+    def subscribe_graph_topics(self):
+        """Subscribe now to the topics of :data:`interfaces.TOPICS`, with the QoS they are offered."""
+        profiles = {itf.CLOCK: itf.CLOCK_QOS, itf.DIAGNOSTICS: itf.DIAGNOSTICS_QOS}
+        topics = []
+        for entry in itf.TOPICS:
+            topic = self.resolve_topic_name(entry.name)
+            if not self._in_graph(topic):
+                continue
+            offered = profiles.get(entry.name, itf.DATA_QOS)
+            qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=RECORD_DEPTH,
+                             reliability=offered.reliability, durability=offered.durability)
+            self._subscribe(topic, entry.msg_type, qos, [offered_qos(offered)])
+            if entry.name not in (itf.DIAGNOSTICS,) and (entry.name != itf.CLOCK or self.lockstep):
+                topics.append(topic)
+        return topics
+
+    def _subscribe(self, topic, type_name, qos, offered):
+        try:
+            cls = message_class(type_name)
+        except (ImportError, AttributeError, ValueError):
+            self.get_logger().warning(f"cannot record {topic}: unknown type {type_name}")
+            self.subscriptions_by_topic[topic] = None
+            return
+        self.bag.add_topic(topic, type_name, offered)
+        self.subscriptions_by_topic[topic] = self.create_subscription(
+            cls, topic, lambda data, t=topic: self.write_callback(t, data), qos, raw=True)
+        self.get_logger().info(f"recording {topic} [{type_name}]")
 
     def discovery_callback(self):
         for topic, types in self.get_topic_names_and_types():
@@ -135,36 +129,17 @@ class RecorderNode(ThrottleNode):
             reliable = all(q.reliability == ReliabilityPolicy.RELIABLE for q in offered)
             transient = all(q.durability == DurabilityPolicy.TRANSIENT_LOCAL for q in offered)
             qos = QoSProfile(
-                history=HistoryPolicy.KEEP_LAST, depth=1000,
+                history=HistoryPolicy.KEEP_LAST, depth=RECORD_DEPTH,
                 reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
                 durability=DurabilityPolicy.TRANSIENT_LOCAL if transient else DurabilityPolicy.VOLATILE)
-            try:
-                cls = message_class(type_name)
-            except (ImportError, AttributeError, ValueError):
-                self.get_logger().warning(f"cannot record {topic}: unknown type {type_name}")
-                self.subscriptions_by_topic[topic] = None
-                continue
-            self.topic_info[topic] = (type_name, [bag_qos(q) for q in offered])
-            self._add_connection(topic, type_name, self.topic_info[topic][1])
-            self.subscriptions_by_topic[topic] = self.create_subscription(
-                cls, topic, lambda data, t=topic: self.write_callback(t, data), qos, raw=True)
-            self.get_logger().info(f"recording {topic} [{type_name}]")
+            self._subscribe(topic, type_name, qos, [offered_qos(q) for q in offered])
 
     def write_callback(self, topic: str, data: bytes):
-        now = self.get_clock().now().nanoseconds
-        if self.split_ns > 0:
-            if self.part_start_ns is None:
-                self.part_start_ns = now
-            elif now - self.part_start_ns >= self.split_ns:
-                self.close()
-                self.part += 1
-                self.part_start_ns = now
-                self._open_writer()
-        self.writer.write(self.connections[topic], now, data)
-        self.messages += 1
+        self.bag.write(topic, self.get_clock().now().nanoseconds, data)
 
     def diagnostic_values(self) -> dict:
-        return {"messages": self.messages, "topics": len(self.connections), "part": self.part}
+        return {**super().diagnostic_values(), "messages": self.bag.count,
+                "topics": len(self.bag.topics), "part": self.bag.part}
 
 
 def main(args=None):

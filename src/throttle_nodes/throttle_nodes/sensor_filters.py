@@ -52,6 +52,7 @@ class SensorFiltersNode(ThrottleNode):
         self.create_subscription(FluidPressure, itf.MANIFOLD_PRESSURE, self.pressure_callback, itf.DATA_QOS)
         self.create_subscription(Temperature, itf.MANIFOLD_TEMPERATURE, self.temperature_callback,
                                  itf.DATA_QOS)
+        self.watch_inputs((itf.SPEED, itf.MANIFOLD_PRESSURE, itf.MANIFOLD_TEMPERATURE))
         self.set_health("OK", "waiting for sensors")
 
     def speed_callback(self, msg):

@@ -36,6 +36,7 @@ class SpeedReferenceNode(ThrottleNode):
         self.t0: int | None = None
         self.pub = self.create_publisher(JointTrajectory, itf.REFERENCE, itf.DATA_QOS)
         self.create_subscription(JointState, itf.SPEED, self.speed_callback, itf.DATA_QOS)
+        self.watch_inputs((itf.SPEED,))
         self.set_health("OK", f"{self.params['profile']} reference")
 
     def apply_parameters(self, params, changed):

@@ -59,6 +59,7 @@ class SpeedSurfaceNode(ThrottleNode):
                                  lambda m: self.sync.put("reference", itf.stamp_to_ns(m.header.stamp), m),
                                  itf.DATA_QOS)
         self.create_subscription(JointState, itf.ESTIMATES, self.estimates_callback, itf.DATA_QOS)
+        self.watch_inputs((itf.FILTERED, itf.REFERENCE, itf.ESTIMATES))
         self.set_health("OK", "waiting for samples")
 
     def apply_parameters(self, params, changed):

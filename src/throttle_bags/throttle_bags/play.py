@@ -1,0 +1,120 @@
+"""Replay a bag onto the graph: every message republished with its timing, and ``/clock``.
+
+``python -m throttle_bags.play BAG [--rate R] [--clock] [--topics T ...]``
+
+Messages go out serialised as they were recorded (no deserialisation), on
+their recorded topics, with a QoS matching the recorded publishers, paced by
+their bag timestamps divided by ``--rate`` (``--rate 0``: as fast as
+possible).  With ``--clock`` the player publishes ``/clock`` from the bag's
+time before each instant's messages (the recorded ``/clock`` is then not
+replayed), so nodes started with ``use_sim_time`` follow the bag.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosbags.highlevel import AnyReader
+from rosbags.interfaces import QosDurability, QosReliability
+from rosgraph_msgs.msg import Clock
+
+from .bagio import TYPESTORE, message_class
+from .reader import bag_parts
+
+
+def _qos(connection) -> QoSProfile:
+    offered = connection.ext.offered_qos_profiles
+    reliable = bool(offered) and all(q.reliability == QosReliability.RELIABLE for q in offered)
+    transient = bool(offered) and all(q.durability == QosDurability.TRANSIENT_LOCAL for q in offered)
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                      reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL if transient else DurabilityPolicy.VOLATILE)
+
+
+class BagPlayer:
+    """Publish a bag's messages from ``node``; see the module docstring."""
+
+    def __init__(self, node, bag, rate: float = 1.0, clock: bool = False, topics=None):
+        self.node = node
+        self.rate = float(rate)
+        self.clock = clock
+        self.paths = bag_parts(bag)
+        self.topics = set(topics) if topics else None
+        self.publishers = {}
+        self.clock_pub = node.create_publisher(Clock, "/clock", 10) if clock else None
+        self.sent = 0
+
+    def _publisher(self, conn):
+        if conn.topic not in self.publishers:
+            self.publishers[conn.topic] = self.node.create_publisher(
+                message_class(conn.msgtype), conn.topic, _qos(conn))
+        return self.publishers[conn.topic]
+
+    def wanted(self, conn) -> bool:
+        if self.clock and conn.topic == "/clock":
+            return False
+        return self.topics is None or conn.topic in self.topics or conn.topic.lstrip("/") in self.topics
+
+    def play(self, spin=None, wait_for_subscribers: float = 2.0):
+        """Publish everything; ``spin()`` is called between messages (to serve callbacks)."""
+        with AnyReader(self.paths, default_typestore=TYPESTORE) as reader:
+            connections = [c for c in reader.connections if self.wanted(c)]
+            for conn in connections:
+                self._publisher(conn)
+            deadline = time.monotonic() + wait_for_subscribers
+            while time.monotonic() < deadline and not all(
+                    p.get_subscription_count() for p in self.publishers.values()):
+                if spin:
+                    spin()
+                time.sleep(0.01)
+            start_wall, start_bag, last = time.monotonic(), None, None
+            for conn, stamp, data in reader.messages(connections=connections):
+                start_bag = stamp if start_bag is None else start_bag
+                if self.rate > 0:
+                    due = start_wall + (stamp - start_bag) * 1e-9 / self.rate
+                    while (delay := due - time.monotonic()) > 0:
+                        if spin:
+                            spin()
+                        time.sleep(min(delay, 0.002))
+                if self.clock_pub is not None and stamp != last:
+                    self.clock_pub.publish(Clock(clock=_time(stamp)))
+                    last = stamp
+                self.publishers[conn.topic].publish(bytes(data))
+                self.sent += 1
+                if spin:
+                    spin()
+        return self.sent
+
+
+def _time(ns: int):
+    from builtin_interfaces.msg import Time
+    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("bag")
+    parser.add_argument("--rate", type=float, default=1.0, help="speed factor; 0 = as fast as possible")
+    parser.add_argument("--clock", action="store_true", help="publish /clock from the bag's time")
+    parser.add_argument("--topics", nargs="*")
+    args, ros_args = parser.parse_known_args(argv)
+    rclpy.init(args=ros_args)
+    node = rclpy.create_node("bag_player")
+    try:
+        player = BagPlayer(node, args.bag, args.rate, args.clock, args.topics)
+        sent = player.play(spin=lambda: rclpy.spin_once(node, timeout_sec=0))
+        print(f"replayed {sent} messages from {args.bag}")
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
