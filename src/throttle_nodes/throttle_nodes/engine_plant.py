@@ -71,6 +71,8 @@ class EnginePlantNode(ThrottleNode):
         }
         self.create_subscription(JointState, itf.COMMAND, self.command_callback, itf.DATA_QOS)
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._sample_stamp: int | None = None
+        self._silent = 0
         self._started = False
         self._waiting_since = time.monotonic()
         if p["lockstep"]:
@@ -196,16 +198,16 @@ class EnginePlantNode(ThrottleNode):
     def realtime_callback(self):
         if self.finished:
             return
-        if self.k > 0:
+        if self._sample_stamp is not None:      # a sample is out: apply its command over the period
             fresh = self.command_stamp is not None and self.command_stamp >= self._sample_stamp
             if fresh:
-                if getattr(self, "_silent", 0) >= WATCHDOG_PERIODS:
+                if self._silent >= WATCHDOG_PERIODS:
                     self.set_health("OK", "throttle commands resumed")
                 self._silent = 0
                 command = self._latest_command
             else:
                 self.missed += 1
-                self._silent = getattr(self, "_silent", 0) + 1
+                self._silent += 1
                 command = self.command
                 if self._silent >= WATCHDOG_PERIODS:
                     command = self.closed_plate
