@@ -68,6 +68,9 @@ class GraphRunner:
         self.roles = set(roles) if roles else {"plant", "controller", "reference", "recorder"}
         self.extra_params = extra_params or {}
         self.env = dict(os.environ if env is None else env)
+        # node logs straight to their files, so a crash leaves its last words
+        self.env.setdefault("RCUTILS_LOGGING_BUFFERED_STREAM", "0")
+        self.env.setdefault("PYTHONUNBUFFERED", "1")
         self.quiet = quiet
         stem = label or (Path(scenario).stem if scenario else "defaults")
         self.folder = Path(out) if out else Path("bags") / f"{stem}_{time.strftime('%Y%m%d_%H%M%S')}"
@@ -143,12 +146,25 @@ class GraphRunner:
             except subprocess.TimeoutExpired:
                 continue
 
-    def watch(self, timeout_s: float | None = None) -> list[str]:
-        """Wait until the plant finishes (or ``timeout_s``); return the failures."""
+    def process(self, name: str) -> Process:
+        return next(p for p in self.processes if p.spec.name == name)
+
+    def watch(self, timeout_s: float | None = None, actions=()) -> list[str]:
+        """Wait until the plant finishes (or ``timeout_s``); return the failures.
+
+        ``actions`` are ``(seconds, callable(runner))`` pairs, each called once
+        that long after the plant's first sample (fault injection).
+        """
         failures = []
         start = time.monotonic()
+        pending = sorted(actions, key=lambda a: a[0])
         plant = next((p for p in self.processes if p.spec.role == "plant"), None)
+        sampling_since = None
         while True:
+            if pending and sampling_since is None and plant is not None and _log_says(plant.log, "running"):
+                sampling_since = time.monotonic()
+            while pending and sampling_since is not None and time.monotonic() - sampling_since >= pending[0][0]:
+                pending.pop(0)[1](self)
             for proc in self.processes:
                 code = proc.popen.poll()
                 if code is None or proc.returncode is not None:
@@ -164,7 +180,7 @@ class GraphRunner:
                 return failures if plant is not None else []
             time.sleep(0.05)
 
-    def run(self, timeout_s: float | None = None) -> RunResult:
+    def run(self, timeout_s: float | None = None, actions=()) -> RunResult:
         started = time.monotonic()
         previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
 
@@ -176,7 +192,7 @@ class GraphRunner:
         failures = []
         try:
             self.start()
-            failures = self.watch(timeout_s)
+            failures = self.watch(timeout_s, actions)
         except KeyboardInterrupt:
             failures = ["interrupted"]
         finally:
@@ -188,6 +204,13 @@ class GraphRunner:
                 failures.append(f"recorder exited with status {proc.returncode} (log: {proc.log})")
         return RunResult(not failures, self.folder, self.bag, failures, time.monotonic() - started,
                          self.processes)
+
+
+def _log_says(path: Path, text: str) -> bool:
+    try:
+        return text in path.read_text()
+    except OSError:
+        return False
 
 
 def _tail(path: Path, lines: int = 5) -> str:

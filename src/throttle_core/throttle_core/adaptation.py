@@ -63,6 +63,7 @@ class _Estimate:
         self.value = np.full(self.value.shape, self.nominal if value is None else value, dtype=float)
 
     def _integrate(self, rate, hold=False):
+        # an overflowing rate (inf/NaN from extreme inputs) counts as non-finite: no update
         rate = np.where(np.isfinite(rate) & ~np.asarray(hold, dtype=bool), rate, 0.0)
         self.value = np.clip(self.value + self.h * rate, *self.bounds)
         return self.value
@@ -86,7 +87,9 @@ class CtAdaptation(_Estimate):
             regressor = np.asarray(torque_des, dtype=float) / self.inertia
         else:
             regressor = self.load_accel
-        return self._integrate(self.gain * np.asarray(s1, dtype=float) * regressor / self.value, hold)
+        with np.errstate(over="ignore", invalid="ignore"):
+            rate = self.gain * np.asarray(s1, dtype=float) * regressor / self.value
+        return self._integrate(rate, hold)
 
 
 class MaxAdaptation(_Estimate):
@@ -113,4 +116,6 @@ class MaxAdaptation(_Estimate):
         if self.law == "off":
             return self.value
         regressor = flow if self.law == "original" else self.mean_flow
-        return self._integrate(self.gain * np.asarray(s2, dtype=float) * regressor / self.value, hold)
+        with np.errstate(over="ignore", invalid="ignore"):
+            rate = self.gain * np.asarray(s2, dtype=float) * regressor / self.value
+        return self._integrate(rate, hold)

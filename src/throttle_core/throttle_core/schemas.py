@@ -24,11 +24,12 @@ MODEL_CT = Param("model.ct", 1.0, "Controller's nominal torque constant C_t [1]"
                  low=0.05, high=10.0, read_only=True)
 MODEL_MAX = Param("model.max_kg_s", 0.18, "Controller's nominal throttle MAX [kg/s]",
                   low=0.001, high=2.0, read_only=True)
-WATCHDOG = Param("watchdog.timeout_periods", 3, "Input older than this many periods is stale",
-                 low=1, high=100)
+WATCHDOG = Param("watchdog.timeout_periods", 2.5, "An input whose last sample is older than "
+                 "this many periods is stale; 2.5 puts the safe command within 3 periods of the "
+                 "fault while tolerating 18 ms of extra latency", low=1.0, high=100.0)
 
 ENGINE_PLANT = Schema("engine_plant", (
-    SAMPLE_PERIOD, MAPS_FILE,
+    SAMPLE_PERIOD, MAPS_FILE, WATCHDOG,
     Param("substeps", 6, "RK4 integration steps per sample period", low=1, high=100, read_only=True),
     Param("duration_s", 10.0, "Run length [s]; 0 runs until stopped", low=0.0, high=1e6),
     Param("lockstep", True, "Advance to the next sample only when the throttle command "
@@ -65,6 +66,11 @@ ENGINE_PLANT = Schema("engine_plant", (
           low=0.0, high=20.0),
     Param("noise.flow_kg_s", 0.0005, "Throttle-body air flow sensor noise, 1 sigma [kg/s]",
           low=0.0, high=0.1),
+    Param("fault.kind", "none", "Sensor fault to inject (the fault campaign)",
+          choices=("none", "nan_speed", "pressure_out_of_range", "stale_sensors",
+                   "out_of_order_stamps")),
+    Param("fault.start_s", 1.0, "When the injected fault starts [s of run time]", low=0.0, high=1e6),
+    Param("fault.duration_s", 0.5, "How long it lasts [s]", low=0.0, high=1e6),
 ), rules=(lambda v: None if len(v["load.step_times_s"]) == len(v["load.step_torques_nm"])
           else "load.step_times_s and load.step_torques_nm need the same length",))
 

@@ -109,9 +109,10 @@ class SampleSync:
     (and counted) once a newer one completes.
     """
 
-    def __init__(self, required, callback, max_pending: int = 64):
+    def __init__(self, required, callback, max_pending: int = 64, on_late=None):
         self.required = tuple(required)
         self.callback = callback
+        self.on_late = on_late
         self.max_pending = max_pending
         self.pending: dict[int, dict] = {}
         self.dropped = 0
@@ -120,6 +121,8 @@ class SampleSync:
     def put(self, name: str, stamp_ns: int, value):
         if self.last_stamp is not None and stamp_ns <= self.last_stamp:
             self.dropped += 1              # late or repeated: that sample is done
+            if self.on_late is not None:
+                self.on_late(name, stamp_ns)
             return
         slot = self.pending.setdefault(stamp_ns, {})
         slot[name] = value

@@ -13,7 +13,7 @@ goes to its closed stop for that sample (the throttle body's return spring)
 and the fault is reported.  Real time (``lockstep: false``): a steady timer
 samples every ``sample_period_s``; the command of the previous sample is
 applied over the period, and with no command for ``watchdog.timeout_periods``
-periods the plate springs closed.
+periods the plate springs closed (the throttle body's limp-home).
 
 Parameters: the ``engine_plant`` schema of :mod:`throttle_core.schemas`
 (plant truth ``plant.*``, load ``load.*``, noise ``noise.*``, ``duration_s``,
@@ -40,7 +40,6 @@ from . import interfaces as itf
 from .base import ThrottleNode, main as run_node
 
 STARTUP_TIMEOUT_S = 60.0
-WATCHDOG_PERIODS = 3
 
 
 class EnginePlantNode(ThrottleNode):
@@ -72,6 +71,7 @@ class EnginePlantNode(ThrottleNode):
         self.create_subscription(JointState, itf.COMMAND, self.command_callback, itf.DATA_QOS)
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._sample_stamp: int | None = None
+        self._previous_stamp: int | None = None
         self._silent = 0
         self._started = False
         self._waiting_since = time.monotonic()
@@ -102,24 +102,44 @@ class EnginePlantNode(ThrottleNode):
             self._clock_pub.publish(ClockMsg(clock=itf.ns_to_stamp(stamp)))
         truth = self.plant.truth()
         meas = measure(truth, self.noise.sample(), self.params["plant.temperature_k"])
-        header_stamp = itf.ns_to_stamp(stamp)
-        speed = itf.joint(stamp, itf.CRANKSHAFT, velocity=meas["speed"][0])
-        plate = itf.joint(stamp, itf.THROTTLE_PLATE, position=meas["plate"][0])
+        fault = self.active_fault()
+        if fault == "nan_speed":
+            meas["speed"] = meas["speed"] * float("nan")
+        elif fault == "pressure_out_of_range":
+            meas["pressure"] = meas["pressure"] * 0.0 + 3.0e5
+        # out of order: the sensors repeat the previous sample's stamp
+        sensor_stamp = self._previous_stamp if fault == "out_of_order_stamps" and \
+            self._previous_stamp is not None else stamp
+        self._previous_stamp = stamp
+        header_stamp = itf.ns_to_stamp(sensor_stamp)
+        speed = itf.joint(sensor_stamp, itf.CRANKSHAFT, velocity=meas["speed"][0])
+        plate = itf.joint(sensor_stamp, itf.THROTTLE_PLATE, position=meas["plate"][0])
         pressure = FluidPressure(fluid_pressure=float(meas["pressure"][0]),
                                  variance=self.params["noise.pressure_pa"] ** 2)
         pressure.header.stamp = header_stamp
         temperature = Temperature(temperature=float(meas["temperature"][0]) - 273.15,
                                   variance=self.params["noise.temperature_k"] ** 2)
         temperature.header.stamp = header_stamp
-        flow = itf.signals(stamp, itf.AIR_FLOW_SIGNALS, [meas["flow_in"][0]])
+        flow = itf.signals(sensor_stamp, itf.AIR_FLOW_SIGNALS, [meas["flow_in"][0]])
         values = [truth["speed"][0], truth["air_mass"][0], truth["pressure"][0], truth["plate"][0],
                   truth["torque_delayed"][0], truth["torque_now"][0], truth["load"][0],
-                  truth["flow_in"][0], truth["flow_out"][0], truth["delay"][0], self.command]
+                  truth["flow_in"][0], truth["flow_out"][0], truth["delay"][0], self.command,
+                  float(fault != "none")]
         ground = itf.signals(stamp, itf.GROUND_TRUTH_SIGNALS, values)
-        for topic, msg in ((itf.SPEED, speed), (itf.THROTTLE_POSITION, plate),
-                           (itf.MANIFOLD_PRESSURE, pressure), (itf.MANIFOLD_TEMPERATURE, temperature),
-                           (itf.AIR_FLOW, flow), (itf.GROUND_TRUTH, ground)):
+        sensors = () if fault == "stale_sensors" else (
+            (itf.SPEED, speed), (itf.THROTTLE_POSITION, plate), (itf.MANIFOLD_PRESSURE, pressure),
+            (itf.MANIFOLD_TEMPERATURE, temperature), (itf.AIR_FLOW, flow))
+        for topic, msg in (*sensors, (itf.GROUND_TRUTH, ground)):
             self._pubs[topic].publish(msg)
+
+    def active_fault(self) -> str:
+        """The injected sensor fault at this sample ('none' outside its window)."""
+        kind = self.params["fault.kind"]
+        t = self.k * self.period_s
+        start = self.params["fault.start_s"]
+        if kind != "none" and start <= t < start + self.params["fault.duration_s"]:
+            return kind
+        return "none"
 
     def advance(self, plate_command: float):
         """Integrate one period holding ``plate_command``; finish at ``duration_s``."""
@@ -201,7 +221,7 @@ class EnginePlantNode(ThrottleNode):
         if self._sample_stamp is not None:      # a sample is out: apply its command over the period
             fresh = self.command_stamp is not None and self.command_stamp >= self._sample_stamp
             if fresh:
-                if self._silent >= WATCHDOG_PERIODS:
+                if self._silent >= self.params["watchdog.timeout_periods"]:
                     self.set_health("OK", "throttle commands resumed")
                 self._silent = 0
                 command = self._latest_command
@@ -209,7 +229,7 @@ class EnginePlantNode(ThrottleNode):
                 self.missed += 1
                 self._silent += 1
                 command = self.command
-                if self._silent >= WATCHDOG_PERIODS:
+                if self._silent >= self.params["watchdog.timeout_periods"]:
                     command = self.closed_plate
                     self.set_health("ERROR", f"no throttle command for {self._silent} periods: plate closed")
             self.advance(command)

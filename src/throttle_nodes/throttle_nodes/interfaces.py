@@ -65,7 +65,7 @@ THROTTLE_PLATE = "throttle_plate"
 AIR_FLOW_SIGNALS = ("throttle_air_flow_kg_s",)
 GROUND_TRUTH_SIGNALS = ("speed_rad_s", "air_mass_kg", "manifold_pressure_pa", "plate_rad",
                         "torque_delayed_nm", "torque_now_nm", "load_nm", "flow_in_kg_s",
-                        "flow_out_kg_s", "delay_s", "plate_command_rad")
+                        "flow_out_kg_s", "delay_s", "plate_command_rad", "fault_active")
 FILTERED_SIGNALS = ("speed_filtered_rad_s", "air_mass_kg", "manifold_pressure_pa",
                     "manifold_temperature_k", "speed_measured_rad_s")
 SPEED_STATE_SIGNALS = ("s1_rad_s", "torque_des_nm", "mass_des_kg", "accel_used_rad_s2",

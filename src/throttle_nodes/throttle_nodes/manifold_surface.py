@@ -12,9 +12,12 @@ Safety: the actuator starts at the safe angle and disabled.  It enables itself
 on the first complete, finite sample (the graph is then configured and
 active: every upstream node has published), taking the measured plate
 position as its start so the first move is bumpless.  Any non-finite input
-latches a fault: the stepper drives to ``safe_angle_deg`` at its full rate,
-diagnostics go to ERROR, and only the ``~/enable`` service (std_srvs/SetBool,
-true) re-arms it, which is logged.
+latches a fault, and so do an out-of-order input stamp and, in real time, no
+complete sample for ``watchdog.timeout_periods`` periods (stale or lost
+upstream node): the command to the safe angle goes out at once (at the latest
+three periods after the fault), the stepper slews there at its full rate
+(10.8 deg per period), diagnostics go to ERROR with the reason, and only the
+``~/enable`` service (std_srvs/SetBool, true) re-arms it, which is logged.
 
 Parameters: the ``manifold_surface`` schema; ``lambda2``, ``form``,
 ``pri_floor`` and ``model.max_kg_s`` can be changed live.
@@ -46,7 +49,11 @@ class ManifoldSurfaceNode(ThrottleNode):
         self.command_pub = self.create_publisher(JointState, itf.COMMAND, itf.DATA_QOS)
         self.state_pub = self.create_publisher(JointState, itf.MANIFOLD_STATE, itf.DATA_QOS)
         self.sampler = LaggedSampler(self.lockstep, self.params["model.max_kg_s"], self.process)
-        self.sync = SampleSync(("filtered", "speed_state", "plate"), self.sampler.sample)
+        self.sync = SampleSync(("filtered", "speed_state", "plate"), self.sampler.sample,
+                               on_late=lambda name, stamp: self.trip(f"out-of-order stamp on {name}"))
+        self._last_stamp: int | None = None
+        # checked four times a period, so a stale input is caught within a quarter period
+        self.create_timer(self.period_s / 4, self.watchdog_callback, clock=self._wall)
         self.create_subscription(JointState, itf.FILTERED,
                                  lambda m: self.sync.put("filtered", itf.stamp_to_ns(m.header.stamp), m),
                                  itf.DATA_QOS)
@@ -92,8 +99,30 @@ class ManifoldSurfaceNode(ThrottleNode):
         self.armed = False
         self.set_health("ERROR", f"fault, plate to safe angle: {reason}")
 
+    def watchdog_callback(self):
+        """Real time: the newest sample older than ``watchdog.timeout_periods`` periods -> safe.
+
+        The command then goes on every period, stamped now, the stepper slewing
+        to the safe angle; in lock-step the plant's own timeout covers a silent graph.
+        """
+        if self.lockstep or self._last_stamp is None:
+            return
+        # age of the newest sample, from its sample time (stamps are ROS time in real time)
+        silent = (self.get_clock().now().nanoseconds - self._last_stamp) * 1e-9 / self.period_s
+        if silent <= self.params["watchdog.timeout_periods"]:
+            return
+        if self.fault is None:
+            self.trip(f"stale input: newest sample {silent:.1f} periods old")
+        stamp = self.get_clock().now().nanoseconds
+        command = float(self.stepper.update(math.nan, False)[0])
+        self.command_pub.publish(itf.joint(stamp, itf.THROTTLE_PLATE, position=command))
+        out = [math.nan] * len(itf.MANIFOLD_STATE_SIGNALS)
+        out[6], out[9] = command, 0.0
+        self.state_pub.publish(itf.signals(stamp, itf.MANIFOLD_STATE_SIGNALS, out))
+
     def process(self, stamp: int, values: dict, max_hat: float):
         started = time.monotonic()
+        self._last_stamp = stamp
         self.stats.arrival(started)
         filtered = itf.read_signals(values["filtered"])
         mass = filtered.get("air_mass_kg", math.nan)

@@ -9,7 +9,9 @@ once all three measurements of a sample have arrived.
 An invalid sample (non-finite, or outside the physical range: speed 0-1500
 rad/s, pressure 0-2 bar, temperature 200-400 K) is not fed to the filter; the
 node publishes NaN for that sample, which drives the actuator to its safe
-position, and reports ERROR with the reason.
+position, and reports ERROR with the reason.  A measurement whose stamp is not
+after the last sample's (out of order, repeated) is dropped and reported; the
+actuator's watchdog then sees no new sample and goes safe.
 
 Parameters: ``sample_period_s``, ``maps_file`` (for the manifold volume),
 ``speed_filter_time_constant_s``, ``watchdog.timeout_periods``.
@@ -47,13 +49,18 @@ class SensorFiltersNode(ThrottleNode):
         self.maps = cfg.load_maps(self.params)
         self.speed_filter = cfg.build_speed_filter(self.params)
         self.pub = self.create_publisher(JointState, itf.FILTERED, itf.DATA_QOS)
-        self.sync = SampleSync(("speed", "pressure", "temperature"), self.sample_callback)
+        self.sync = SampleSync(("speed", "pressure", "temperature"), self.sample_callback,
+                               on_late=self.late_callback)
         self.create_subscription(JointState, itf.SPEED, self.speed_callback, itf.DATA_QOS)
         self.create_subscription(FluidPressure, itf.MANIFOLD_PRESSURE, self.pressure_callback, itf.DATA_QOS)
         self.create_subscription(Temperature, itf.MANIFOLD_TEMPERATURE, self.temperature_callback,
                                  itf.DATA_QOS)
         self.watch_inputs((itf.SPEED, itf.MANIFOLD_PRESSURE, itf.MANIFOLD_TEMPERATURE))
         self.set_health("OK", "waiting for sensors")
+
+    def late_callback(self, name: str, stamp: int):
+        self.set_health("ERROR", f"out-of-order stamp on {name}: {stamp} ns is not after "
+                                 f"{self.sync.last_stamp} ns; sample dropped")
 
     def speed_callback(self, msg):
         self.sync.put("speed", itf.stamp_to_ns(msg.header.stamp),
