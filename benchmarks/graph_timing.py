@@ -46,19 +46,27 @@ def realtime(executor, duration, folder, domain):
     result = runner.run(timeout_s=duration + 120)
     if not result.ok:
         raise RuntimeError("; ".join(result.failures))
-    data = read_bag(result.bag, topics={"engine/speed", "throttle/command"})
+    data = read_bag(result.bag, topics={"engine/speed", "throttle/command", "manifold_surface/state"})
     stamps = data["engine/speed"].stamp_ns
     periods = np.diff(stamps) * 1e-9
     cmd = data["throttle/command"]
-    latency = (cmd.receive_ns - cmd.stamp_ns) * 1e-9
+    # only the commands answering a sample (the watchdog's own commands are stamped "now")
+    answer = np.isin(cmd.stamp_ns, stamps)
+    latency = (cmd.receive_ns[answer] - cmd.stamp_ns[answer]) * 1e-9
     lat = latency_stats(latency)
+    state = data["manifold_surface/state"]
+    during = state.stamp_ns <= stamps[-1]          # the watchdog trips once the plant stops: not counted
+    enabled = state["enabled"][during] > 0.5
+    first_on = int(np.argmax(enabled)) if enabled.any() else enabled.size
+    trips = int(np.sum(np.diff(enabled[first_on:].astype(int)) < 0))
     return {"executor": executor, "mode": "real time", "seconds": duration,
             "rate_hz": 1.0 / float(np.mean(periods)), "jitter_ms": float(np.std(periods) * 1e3),
             "period_p99_ms": float(np.percentile(periods, 99) * 1e3),
             "latency_median_ms": lat["median_ms"], "latency_p99_ms": lat["p99_ms"],
             "latency_max_ms": lat["max_ms"],
             "missed_deadlines": int(np.sum(latency > 0.012)),
-            "missing_commands": int(stamps.size - cmd.stamp_ns.size)}
+            "missing_commands": int(stamps.size - np.unique(cmd.stamp_ns[answer]).size),
+            "actuator_trips": trips}
 
 
 def lockstep(executor, folder, domain):
@@ -67,12 +75,22 @@ def lockstep(executor, folder, domain):
     if not result.ok:
         raise RuntimeError("; ".join(result.failures))
     data = read_bag(result.bag, topics={"engine/speed", "throttle/command"})
-    recv = data["engine/speed"].receive_ns   # sim time under lock-step: use the stamps' count
     simulated = len(data["engine/speed"]) * 0.012
-    cmd = data["throttle/command"]
+    loop = _loop_seconds(Path(folder) / "logs" / "engine_plant.log")
     return {"executor": executor, "mode": "lock-step", "seconds": simulated,
-            "x_real_time_run": simulated / result.wall_s, "samples": int(recv.size),
-            "wall_s": result.wall_s, "commands": len(cmd)}
+            "x_real_time_run": simulated / result.wall_s, "x_real_time_loop": simulated / loop,
+            "samples": len(data["engine/speed"]), "wall_s": result.wall_s, "loop_s": loop,
+            "commands": len(data["throttle/command"])}
+
+
+def _loop_seconds(log: Path) -> float:
+    """Wall time of the sample loop: the plant's "running" to "run complete" log lines."""
+    times = {}
+    for line in log.read_text().splitlines():
+        for key in ("health OK: running", "run complete"):
+            if key in line:
+                times[key] = float(line.split("[")[2].split("]")[0])
+    return times["run complete"] - times["health OK: running"]
 
 
 def main():
@@ -94,11 +112,13 @@ def main():
                 [("executor", "executor"), ("seconds", "s"), ("rate_hz", "rate [Hz]"),
                  ("jitter_ms", "jitter [ms]"), ("latency_median_ms", "latency median [ms]"),
                  ("latency_p99_ms", "p99 [ms]"), ("latency_max_ms", "max [ms]"),
-                 ("missed_deadlines", "missed"), ("missing_commands", "no command")]))
+                 ("missed_deadlines", "missed"), ("missing_commands", "no command"),
+                 ("actuator_trips", "trips")]))
     print()
     print(table([r for r in rows if r["mode"] == "lock-step"],
                 [("executor", "executor"), ("seconds", "simulated [s]"), ("wall_s", "wall [s]"),
-                 ("x_real_time_run", "x real time (whole run)")]))
+                 ("x_real_time_run", "x real time (whole run)"),
+                 ("x_real_time_loop", "x real time (sample loop)")]))
     if args.json:
         args.json.write_text(json.dumps(rows, indent=2) + "\n")
     return 0

@@ -22,6 +22,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -182,7 +183,9 @@ class GraphRunner:
 
     def run(self, timeout_s: float | None = None, actions=()) -> RunResult:
         started = time.monotonic()
-        previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+        # signal handlers belong to the main thread; a runner in another thread leaves them be
+        main_thread = threading.current_thread() is threading.main_thread()
+        previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)} if main_thread else {}
 
         def interrupted(signum, _frame):
             raise KeyboardInterrupt(signum)
