@@ -70,11 +70,11 @@
 
 /**/pi_controller:
   ros__parameters:
-    # Baseline tuned by tools/tune_pi_baseline.py (grid search, worst RMS over
-    # the 1/2/3 Hz and step experiment scenarios).  With the static-map
-    # feedforward of T_L + J_e*wdot_des the worst case was worse (104 rpm
-    # against 91 rpm): without delay compensation the feedforward arrives
-    # 70 ms late, out of phase at 2-3 Hz.
+    # Baseline tuned by `tools/tune_pi_baseline.py --no-feedforward --worst`
+    # (grid search, the worst RMS over the 1/2/3 Hz and step experiment
+    # scenarios: 91 rpm).  With the static-map feedforward of T_L + J_e*wdot_des
+    # the worst case was worse (104 rpm): without delay compensation the
+    # feedforward arrives 70 ms late, out of phase at 2-3 Hz.
     kp_deg_per_rpm: 0.0126
     ki_deg_per_rpm_s: 0.01
     feedforward: false

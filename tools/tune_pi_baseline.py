@@ -28,12 +28,14 @@ SCENARIOS = ("fig09_experiment_1hz", "fig10_experiment_2hz", "fig11_experiment_3
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--no-feedforward", action="store_true")
+    parser.add_argument("--worst", action="store_true", help="score by the worst scenario, not the mean")
     args = parser.parse_args()
     kp_deg_rpm = np.geomspace(0.002, 0.2, 11)
     ki_deg_rpm_s = np.geomspace(0.01, 5.0, 11)
     kp, ki = (g.ravel() for g in np.meshgrid(kp_deg_rpm, ki_deg_rpm_s, indexing="ij"))
     n = kp.size
     worst = np.zeros(n)
+    total = np.zeros(n)
     for name in SCENARIOS:
         sc = load_scenario(name, overrides={"pi_controller": {"feedforward": not args.no_feedforward}})
         seed = sc.params["engine_plant"]["seed"]
@@ -41,10 +43,12 @@ def main():
                        pi_gains={"kp": kp / 6.0, "ki": ki / 6.0}, record=("speed", "speed_des"))
         rms = tracking_error(run["t"], run["speed"], run["speed_des"], sc.settle_time)["rms_rpm"]
         worst = np.maximum(worst, np.nan_to_num(rms, nan=np.inf))
+        total += np.nan_to_num(rms, nan=np.inf) / len(SCENARIOS)
         print(f"{name}: best RMS {np.min(rms):.1f} rpm")
-    best = int(np.argmin(worst))
+    score = worst if args.worst else total
+    best = int(np.argmin(score))
     print(f"best: kp_deg_per_rpm {kp[best]:.4g}, ki_deg_per_rpm_s {ki[best]:.4g}, "
-          f"worst-case RMS {worst[best]:.1f} rpm")
+          f"mean RMS {total[best]:.1f} rpm, worst {worst[best]:.1f} rpm")
 
 
 if __name__ == "__main__":
