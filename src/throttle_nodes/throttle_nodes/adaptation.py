@@ -32,12 +32,8 @@ class AdaptationNode(ThrottleNode):
         self.ct, self.max = cfg.build_adaptation(self.params)
         self.pub = self.create_publisher(JointState, itf.ESTIMATES, itf.DATA_QOS)
         self.sync = SampleSync(("speed_state", "manifold_state"), self.sample_callback)
-        self.create_subscription(JointState, itf.SPEED_STATE,
-                                 lambda m: self.sync.put("speed_state", itf.stamp_to_ns(m.header.stamp), m),
-                                 itf.DATA_QOS)
-        self.create_subscription(JointState, itf.MANIFOLD_STATE,
-                                 lambda m: self.sync.put("manifold_state", itf.stamp_to_ns(m.header.stamp), m),
-                                 itf.DATA_QOS)
+        self.subscribe_sample(self.sync, "speed_state", JointState, itf.SPEED_STATE)
+        self.subscribe_sample(self.sync, "manifold_state", JointState, itf.MANIFOLD_STATE)
         self.watch_inputs((itf.SPEED_STATE, itf.MANIFOLD_STATE))
         self.set_health("OK", f"C_t law {self.ct.law}, MAX law {self.max.law}")
 

@@ -210,6 +210,16 @@ class ThrottleNode(Node):
         self._inputs_timer = None
 
     # ------------------------------------------------------------ inputs
+    def subscribe_sample(self, sync: "SampleSync", name: str, msg_type, topic: str, value=None):
+        """Feed ``topic`` into ``sync`` as input ``name``, keyed by each message's stamp.
+
+        ``value(msg)`` extracts what the sample keeps (the message itself if None).
+        """
+        extract = value or (lambda msg: msg)
+        return self.create_subscription(
+            msg_type, topic, lambda msg: sync.put(name, itf.stamp_to_ns(msg.header.stamp), extract(msg)),
+            itf.DATA_QOS)
+
     def watch_inputs(self, topics):
         """Report ``inputs_connected`` once every topic in ``topics`` has a publisher.
 

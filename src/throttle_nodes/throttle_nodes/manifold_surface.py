@@ -54,15 +54,9 @@ class ManifoldSurfaceNode(ThrottleNode):
         self._last_stamp: int | None = None
         # checked four times a period, so a stale input is caught within a quarter period
         self.create_timer(self.period_s / 4, self.watchdog_callback, clock=self._wall)
-        self.create_subscription(JointState, itf.FILTERED,
-                                 lambda m: self.sync.put("filtered", itf.stamp_to_ns(m.header.stamp), m),
-                                 itf.DATA_QOS)
-        self.create_subscription(JointState, itf.SPEED_STATE,
-                                 lambda m: self.sync.put("speed_state", itf.stamp_to_ns(m.header.stamp), m),
-                                 itf.DATA_QOS)
-        self.create_subscription(JointState, itf.THROTTLE_POSITION,
-                                 lambda m: self.sync.put("plate", itf.stamp_to_ns(m.header.stamp), m),
-                                 itf.DATA_QOS)
+        self.subscribe_sample(self.sync, "filtered", JointState, itf.FILTERED)
+        self.subscribe_sample(self.sync, "speed_state", JointState, itf.SPEED_STATE)
+        self.subscribe_sample(self.sync, "plate", JointState, itf.THROTTLE_POSITION)
         self.create_subscription(JointState, itf.ESTIMATES, self.estimates_callback, itf.DATA_QOS)
         self.create_service(SetBool, "~/enable", self.enable_callback)
         self.watch_inputs((itf.FILTERED, itf.SPEED_STATE, itf.THROTTLE_POSITION, itf.ESTIMATES))

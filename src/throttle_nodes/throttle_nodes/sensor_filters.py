@@ -51,26 +51,18 @@ class SensorFiltersNode(ThrottleNode):
         self.pub = self.create_publisher(JointState, itf.FILTERED, itf.DATA_QOS)
         self.sync = SampleSync(("speed", "pressure", "temperature"), self.sample_callback,
                                on_late=self.late_callback)
-        self.create_subscription(JointState, itf.SPEED, self.speed_callback, itf.DATA_QOS)
-        self.create_subscription(FluidPressure, itf.MANIFOLD_PRESSURE, self.pressure_callback, itf.DATA_QOS)
-        self.create_subscription(Temperature, itf.MANIFOLD_TEMPERATURE, self.temperature_callback,
-                                 itf.DATA_QOS)
+        self.subscribe_sample(self.sync, "speed", JointState, itf.SPEED,
+                              lambda m: itf.joint_value(m, itf.CRANKSHAFT, "velocity"))
+        self.subscribe_sample(self.sync, "pressure", FluidPressure, itf.MANIFOLD_PRESSURE,
+                              lambda m: float(m.fluid_pressure))
+        self.subscribe_sample(self.sync, "temperature", Temperature, itf.MANIFOLD_TEMPERATURE,
+                              lambda m: float(m.temperature) + 273.15)
         self.watch_inputs((itf.SPEED, itf.MANIFOLD_PRESSURE, itf.MANIFOLD_TEMPERATURE))
         self.set_health("OK", "waiting for sensors")
 
     def late_callback(self, name: str, stamp: int):
         self.set_health("ERROR", f"out-of-order stamp on {name}: {stamp} ns is not after "
                                  f"{self.sync.last_stamp} ns; sample dropped")
-
-    def speed_callback(self, msg):
-        self.sync.put("speed", itf.stamp_to_ns(msg.header.stamp),
-                      itf.joint_value(msg, itf.CRANKSHAFT, "velocity"))
-
-    def pressure_callback(self, msg):
-        self.sync.put("pressure", itf.stamp_to_ns(msg.header.stamp), float(msg.fluid_pressure))
-
-    def temperature_callback(self, msg):
-        self.sync.put("temperature", itf.stamp_to_ns(msg.header.stamp), float(msg.temperature) + 273.15)
 
     def sample_callback(self, stamp: int, values: dict):
         started = time.monotonic()

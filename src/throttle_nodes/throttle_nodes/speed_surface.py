@@ -52,12 +52,8 @@ class SpeedSurfaceNode(ThrottleNode):
         self.pub = self.create_publisher(JointState, itf.SPEED_STATE, itf.DATA_QOS)
         self.sampler = LaggedSampler(self.lockstep, self.params["model.ct"], self.process)
         self.sync = SampleSync(("filtered", "reference"), self.sampler.sample)
-        self.create_subscription(JointState, itf.FILTERED,
-                                 lambda m: self.sync.put("filtered", itf.stamp_to_ns(m.header.stamp), m),
-                                 itf.DATA_QOS)
-        self.create_subscription(JointTrajectory, itf.REFERENCE,
-                                 lambda m: self.sync.put("reference", itf.stamp_to_ns(m.header.stamp), m),
-                                 itf.DATA_QOS)
+        self.subscribe_sample(self.sync, "filtered", JointState, itf.FILTERED)
+        self.subscribe_sample(self.sync, "reference", JointTrajectory, itf.REFERENCE)
         self.create_subscription(JointState, itf.ESTIMATES, self.estimates_callback, itf.DATA_QOS)
         self.watch_inputs((itf.FILTERED, itf.REFERENCE, itf.ESTIMATES))
         self.set_health("OK", "waiting for samples")
