@@ -66,7 +66,8 @@ def realtime(executor, duration, folder, domain):
             "latency_max_ms": lat["max_ms"],
             "missed_deadlines": int(np.sum(latency > 0.012)),
             "missing_commands": int(stamps.size - np.unique(cmd.stamp_ns[answer]).size),
-            "actuator_trips": trips}
+            "actuator_trips": trips,
+            "cpu_percent": {name: 100.0 * cpu / result.wall_s for name, cpu in result.cpu_s.items()}}
 
 
 def lockstep(executor, folder, domain):
@@ -119,6 +120,10 @@ def main():
                 [("executor", "executor"), ("seconds", "simulated [s]"), ("wall_s", "wall [s]"),
                  ("x_real_time_run", "x real time (whole run)"),
                  ("x_real_time_loop", "x real time (sample loop)")]))
+    for r in rows:
+        if r["mode"] == "real time":
+            print(f"CPU per node ({r['executor']}, % of one core over the run): " + ", ".join(
+                f"{name} {pct:.0f}" for name, pct in sorted(r["cpu_percent"].items())))
     if args.json:
         args.json.write_text(json.dumps(rows, indent=2) + "\n")
     return 0

@@ -132,7 +132,9 @@ def markdown(results) -> str:
                   f"| real time | {rt['seconds']:.0f} | {rt['rate_hz']:.2f} | {rt['latency_median_ms']:.2f} / "
                   f"{rt['latency_p99_ms']:.2f} / {rt['latency_max_ms']:.1f} | {rt['missed_deadlines']} | 1 |",
                   f"| lock-step | {ls.get('simulated_s', ls.get('seconds', 0)):.0f} | - | - | - | "
-                  f"{ls['x_real_time_run']:.2f} |"]
+                  f"{ls['x_real_time_run']:.2f} |", "",
+                  "CPU per node, % of one core (real time): " + ", ".join(
+                      f"{name} {pct:.0f}" for name, pct in sorted(rt.get("cpu_percent", {}).items()))]
     o = results["offline"]
     lines += ["", "## Offline simulator", "",
               f"One draw: {o['single_x_real_time']:.1f} x real time; a batch of {o['batch']}: "

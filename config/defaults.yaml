@@ -64,6 +64,11 @@
     max:
       law: "off"
 
+/**/recorder:
+  ros__parameters:
+    # a sequence of complete bags, each closed after 10 s: a SIGKILL loses at most the open one
+    split_duration_s: 10.0
+
 /**/analysis:
   ros__parameters:
     settle_time_s: 1.0

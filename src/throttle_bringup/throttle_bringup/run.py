@@ -54,6 +54,17 @@ class RunResult:
     failures: list = field(default_factory=list)
     wall_s: float = 0.0
     processes: list = field(default_factory=list)
+    #: CPU seconds (user + system) of each node, read just before the graph is stopped
+    cpu_s: dict = field(default_factory=dict)
+
+
+def cpu_seconds(pid: int) -> float:
+    """User + system CPU time of a process [s] (Linux /proc); NaN where unavailable."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    except (OSError, IndexError, ValueError):
+        return float("nan")
 
 
 class GraphRunner:
@@ -199,6 +210,7 @@ class GraphRunner:
         except KeyboardInterrupt:
             failures = ["interrupted"]
         finally:
+            self.cpu_s = {p.spec.name: cpu_seconds(p.popen.pid) for p in self.processes}
             self.stop()
             for s, handler in previous.items():
                 signal.signal(s, handler)
@@ -206,7 +218,7 @@ class GraphRunner:
             if proc.spec.role == "recorder" and proc.returncode not in (0, None):
                 failures.append(f"recorder exited with status {proc.returncode} (log: {proc.log})")
         return RunResult(not failures, self.folder, self.bag, failures, time.monotonic() - started,
-                         self.processes)
+                         self.processes, self.cpu_s)
 
 
 def _log_says(path: Path, text: str) -> bool:

@@ -208,6 +208,27 @@ class ThrottleNode(Node):
         self.inputs_connected = False
         self._inputs: tuple = ()
         self._inputs_timer = None
+        self._stale = False
+        if "watchdog.timeout_periods" in self.params:
+            self.create_timer(self.period_s, self._staleness_callback, clock=self._wall)
+
+    def _staleness_callback(self):
+        """Real time: report ERROR when no sample arrived for ``watchdog.timeout_periods``.
+
+        Every node watches its inputs this way; the actuator also acts on it
+        (see manifold_surface).  In lock-step the plant's timeout covers a silent graph.
+        """
+        if self.lockstep or not self.stats.arrivals:
+            return
+        silent = (time.monotonic() - self.stats.arrivals[-1]) / self.period_s
+        if silent > self.params["watchdog.timeout_periods"] and not self._stale:
+            self._stale = True
+            if self._health[0] != "ERROR":          # a node's own fault report stays first
+                self.set_health("ERROR", f"stale input: no complete sample for {silent:.1f} periods")
+        elif silent <= self.params["watchdog.timeout_periods"] and self._stale:
+            self._stale = False
+            if self._health[1].startswith("stale input: no complete sample"):
+                self.set_health("OK", "samples arriving again")
 
     # ------------------------------------------------------------ inputs
     def subscribe_sample(self, sync: "SampleSync", name: str, msg_type, topic: str, value=None):
