@@ -75,7 +75,7 @@ def run_scenario(name: str, folder: Path, offline: bool, env=None):
         write_offline_bag(simulate(scenario), bag)
     else:
         from throttle_bringup.run import GraphRunner
-        result = GraphRunner(name, out=folder / name, env=env, quiet=True).run(timeout_s=600)
+        result = GraphRunner(name, out=folder / name, env=env).run(timeout_s=600)
         if not result.ok:
             raise RuntimeError(f"{name}: " + "; ".join(result.failures))
     return bag_arrays(read_bag(bag)), scenario

@@ -72,7 +72,7 @@ class GraphRunner:
 
     def __init__(self, scenario: str | None, *, lockstep: bool = True, namespace: str = DEFAULT_NAMESPACE,
                  out: Path | None = None, storage: str = "mcap", roles=None, extra_params=None,
-                 env=None, quiet: bool = False, label: str | None = None):
+                 env=None, label: str | None = None):
         self.scenario = scenario
         self.lockstep = lockstep
         self.namespace = namespace
@@ -83,12 +83,12 @@ class GraphRunner:
         # node logs straight to their files, so a crash leaves its last words
         self.env.setdefault("RCUTILS_LOGGING_BUFFERED_STREAM", "0")
         self.env.setdefault("PYTHONUNBUFFERED", "1")
-        self.quiet = quiet
         stem = label or (Path(scenario).stem if scenario else "defaults")
         self.folder = Path(out) if out else Path("bags") / f"{stem}_{time.strftime('%Y%m%d_%H%M%S')}"
         self.bag = self.folder / "bag"
         self.files = parameter_files(scenario)
         self.processes: list[Process] = []
+        self.cpu_s: dict = {}
         self._stopping = False
 
     def overrides_file(self) -> Path:
@@ -173,6 +173,9 @@ class GraphRunner:
         plant = next((p for p in self.processes if p.spec.role == "plant"), None)
         sampling_since = None
         while True:
+            for proc in self.processes:        # CPU time, last read while each node was alive
+                if proc.popen.poll() is None:
+                    self.cpu_s[proc.spec.name] = cpu_seconds(proc.popen.pid)
             if pending and sampling_since is None and plant is not None and _log_says(plant.log, "running"):
                 sampling_since = time.monotonic()
             while pending and sampling_since is not None and time.monotonic() - sampling_since >= pending[0][0]:
@@ -210,7 +213,6 @@ class GraphRunner:
         except KeyboardInterrupt:
             failures = ["interrupted"]
         finally:
-            self.cpu_s = {p.spec.name: cpu_seconds(p.popen.pid) for p in self.processes}
             self.stop()
             for s, handler in previous.items():
                 signal.signal(s, handler)

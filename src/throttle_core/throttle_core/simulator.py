@@ -24,7 +24,7 @@ import numpy as np
 from . import config as cfg
 from .plant import samples_in
 from .sensors import SensorNoise, measure
-from .units import deg_to_rad, rpm_to_rad_s
+from .units import rpm_to_rad_s
 
 #: Signals recorded by default, each (K, n).
 SIGNALS = ("speed", "speed_des", "accel_des", "speed_meas", "speed_filtered", "pressure",
@@ -160,5 +160,3 @@ def simulate(scenario: Scenario, *, controller: str | None = None, n: int = 1,
     out["t"] = t_axis
     return out
 
-
-__all__ = ["Scenario", "SIGNALS", "load_scenario", "simulate", "deg_to_rad"]
