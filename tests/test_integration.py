@@ -55,9 +55,7 @@ def test_controllers_under_a_namespace_fed_by_an_external_engine_and_planner(tmp
         ros.spin_until(lambda: len({itf.stamp_to_ns(c.header.stamp) for c in commands} & set(sent)) >= 15,
                        timeout=10)
     finally:
-        runner._stopping = True
-        for proc in runner.processes:
-            proc.popen.send_signal(2)
+        runner.request_stop()
         runner_thread.join(timeout=60)
         ros.close()
     answered = {itf.stamp_to_ns(c.header.stamp) for c in commands} & set(sent)

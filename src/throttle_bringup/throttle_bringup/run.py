@@ -43,7 +43,6 @@ class Process:
     popen: subprocess.Popen
     log: Path
     returncode: int | None = None
-    stopped_by_us: bool = False
 
 
 @dataclass
@@ -89,7 +88,7 @@ class GraphRunner:
         self.files = parameter_files(scenario)
         self.processes: list[Process] = []
         self.cpu_s: dict = {}
-        self._stopping = False
+        self._stopping = False       # set by request_stop() or stop()
 
     def overrides_file(self) -> Path:
         """Write the run's own parameters (mode, bag, extra) as the last parameter file.
@@ -132,7 +131,6 @@ class GraphRunner:
 
     def _signal(self, proc: Process, sig):
         if proc.popen.poll() is None:
-            proc.stopped_by_us = True
             try:
                 proc.popen.send_signal(sig)
             except ProcessLookupError:
@@ -158,6 +156,10 @@ class GraphRunner:
             except subprocess.TimeoutExpired:
                 continue
 
+    def request_stop(self):
+        """Ask a running :meth:`run` (in another thread) to stop the graph; exits are then no failure."""
+        self._stopping = True
+
     def process(self, name: str) -> Process:
         return next(p for p in self.processes if p.spec.name == name)
 
@@ -172,7 +174,7 @@ class GraphRunner:
         pending = sorted(actions, key=lambda a: a[0])
         plant = next((p for p in self.processes if p.spec.role == "plant"), None)
         sampling_since = None
-        while True:
+        while not self._stopping:
             for proc in self.processes:        # CPU time, last read while each node was alive
                 if proc.popen.poll() is None:
                     self.cpu_s[proc.spec.name] = cpu_seconds(proc.popen.pid)
@@ -194,6 +196,7 @@ class GraphRunner:
             if timeout_s is not None and time.monotonic() - start > timeout_s:
                 return failures if plant is not None else []
             time.sleep(0.05)
+        return failures
 
     def run(self, timeout_s: float | None = None, actions=()) -> RunResult:
         started = time.monotonic()
