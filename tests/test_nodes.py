@@ -152,9 +152,11 @@ def test_manifold_surface_goes_safe_on_nan_and_stays_until_rearmed(ros):
     plate = publisher(ros, JointState, itf.THROTTLE_POSITION)
     w, mass = 314.16, 0.0028
     p_m = float(MAPS.pressure(mass, 300.0))
+    # real time: samples are stamped with the clock, or the stale-input watchdog would trip
+    start = ros.node.get_clock().now().nanoseconds
 
     def sample(k, mass_des):
-        stamp = k * 12_000_000
+        stamp = start + k * 12_000_000
         filt.publish(itf.signals(stamp, itf.FILTERED_SIGNALS, [w, mass, p_m, 300.0, w]))
         values = [0.0, 67.7, mass_des, 0.0, 0.06, w, w, 0.0, 1.0, 0.0]
         speed_state.publish(itf.signals(stamp, itf.SPEED_STATE_SIGNALS, values))

@@ -9,6 +9,7 @@
   <license>Apache-2.0</license>
 
   <exec_depend>throttle_core</exec_depend>
+  <exec_depend>rclpy</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>

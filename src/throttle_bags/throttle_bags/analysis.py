@@ -88,8 +88,8 @@ def run_metrics(arrays: dict, scenario) -> dict:
 def diagnostics_summary(data: dict) -> dict:
     """The last diagnostic status of each node: level, message and values."""
     out = {}
-    for stamp, name, level, message, values in data.get("/diagnostics", None).statuses \
-            if "/diagnostics" in data else []:
+    statuses = data["/diagnostics"].statuses if "/diagnostics" in data else []
+    for _stamp, name, level, message, values in statuses:
         out[name.rsplit("/", 1)[-1]] = {"level": level, "message": message, **values}
     return out
 

@@ -22,6 +22,8 @@ from rosbags.highlevel import AnyReader
 from rosbags.interfaces import QosDurability, QosReliability
 from rosgraph_msgs.msg import Clock
 
+from throttle_nodes.interfaces import ns_to_stamp
+
 from .bagio import TYPESTORE, message_class
 from .reader import bag_parts
 
@@ -81,18 +83,13 @@ class BagPlayer:
                             spin()
                         time.sleep(min(delay, 0.002))
                 if self.clock_pub is not None and stamp != last:
-                    self.clock_pub.publish(Clock(clock=_time(stamp)))
+                    self.clock_pub.publish(Clock(clock=ns_to_stamp(stamp)))
                     last = stamp
                 self.publishers[conn.topic].publish(bytes(data))
                 self.sent += 1
                 if spin:
                     spin()
         return self.sent
-
-
-def _time(ns: int):
-    from builtin_interfaces.msg import Time
-    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
 
 
 def main(argv=None) -> int:

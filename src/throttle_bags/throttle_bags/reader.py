@@ -105,6 +105,15 @@ def _extract(msgtype: str, msg, rows: dict, statuses: list):
                              {kv.key: kv.value for kv in status.values}))
 
 
+def graph_namespace(topics) -> str:
+    """The namespace the graph's topics share (``/clock``, ``/diagnostics`` aside); '' if none."""
+    graph = [t for t in topics if t not in ("/clock", "/diagnostics")]
+    namespace = "/" + graph[0].strip("/").split("/")[0] if graph else ""
+    if graph and not all(t.startswith(namespace + "/") for t in graph):
+        return ""
+    return namespace
+
+
 def read_bag(path, namespace: str | None = None, topics=None) -> dict[str, Signals]:
     """Read every topic (or ``topics``) of the bag at ``path``; names relative to ``namespace``.
 
@@ -113,12 +122,8 @@ def read_bag(path, namespace: str | None = None, topics=None) -> dict[str, Signa
     """
     raw: dict[str, dict] = {}
     with AnyReader(bag_parts(path), default_typestore=TYPESTORE) as reader:
-        names = [c.topic for c in reader.connections]
         if namespace is None:
-            graph = [n for n in names if n not in ("/clock", "/diagnostics")]
-            namespace = "/" + graph[0].strip("/").split("/")[0] if graph else ""
-            if graph and not all(n.startswith(namespace + "/") for n in graph):
-                namespace = ""
+            namespace = graph_namespace([c.topic for c in reader.connections])
         prefix = namespace.rstrip("/") + "/" if namespace else "/"
         for conn, receive_ns, data in reader.messages(connections=reader.connections):
             topic = conn.topic[len(prefix):] if conn.topic.startswith(prefix) else conn.topic

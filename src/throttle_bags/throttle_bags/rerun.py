@@ -32,7 +32,7 @@ from throttle_core.schemas import SCHEMAS
 from throttle_nodes import interfaces as itf
 
 from .bagio import TYPESTORE, BagWriter, message_class
-from .reader import bag_parts
+from .reader import bag_parts, graph_namespace
 
 #: node -> (class path, input topics, output topics)
 INPUTS = {
@@ -68,7 +68,7 @@ def rerun(run_folder, node_name: str, out, changes: dict | None = None, timeout_
         values[name] = value
     schema.validate(values)        # a bad change fails here, with its reason, before any ROS work
     context = rclpy.context.Context()
-    rclpy.init(args=args, context=context, domain_id=_private_domain())
+    rclpy.init(args=args, context=context)           # domain from ROS_DOMAIN_ID, as for any node
     node = node_class(context=context, parameter_overrides=[Parameter(k, value=v) for k, v in values.items()])
     probe = rclpy.create_node("rerun_player", context=context, namespace="/throttle")
     executor = rclpy.executors.SingleThreadedExecutor(context=context)
@@ -77,7 +77,7 @@ def rerun(run_folder, node_name: str, out, changes: dict | None = None, timeout_
     samples: dict = defaultdict(list)
     types: dict = {}
     with AnyReader(bag_parts(run_folder / "bag"), default_typestore=TYPESTORE) as reader:
-        prefix = _namespace(reader) + "/"
+        prefix = graph_namespace([c.topic for c in reader.connections]) + "/"
         wanted = {prefix + t: t for t in inputs + CONTEXT_TOPICS}
         conns = [c for c in reader.connections if c.topic in wanted]
         for conn, _, data in reader.messages(connections=conns):
@@ -126,16 +126,6 @@ def _msg_class(node, topic):
         if pub.topic_name.endswith("/" + topic):
             return pub.msg_type
     raise KeyError(topic)
-
-
-def _namespace(reader) -> str:
-    graph = [c.topic for c in reader.connections if c.topic not in ("/clock", "/diagnostics")]
-    return "/" + graph[0].strip("/").split("/")[0] if graph else ""
-
-
-def _private_domain() -> int:
-    import os
-    return int(os.environ.get("ROS_DOMAIN_ID", "0") or 0)
 
 
 def main(argv=None) -> int:

@@ -200,7 +200,6 @@ class ThrottleNode(Node):
         self.period_s = float(self.params.get("sample_period_s", 0.012))
         self.stats = LoopStats(self.period_s)
         self._health = ("OK", "starting")
-        self._extra_diag: dict = {}
         self._diag_pub = self.create_publisher(DiagnosticArray, itf.DIAGNOSTICS, itf.DIAGNOSTICS_QOS)
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(1.0, self._diagnostics_callback, clock=self._wall)
@@ -315,7 +314,7 @@ class ThrottleNode(Node):
         self._health = (level, message)
 
     def diagnostic_values(self) -> dict:
-        return {**self.stats.values(), **self._extra_diag, "inputs_connected": self.inputs_connected}
+        return {**self.stats.values(), "inputs_connected": self.inputs_connected}
 
     def _diagnostics_callback(self):
         status = DiagnosticStatus()
