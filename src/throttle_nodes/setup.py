@@ -1,20 +1,24 @@
-"""ament_python package: the graph's rclpy nodes (console scripts in lib/throttle_nodes)."""
+"""ament_python package: the graph's rclpy nodes (console scripts in lib/throttle_nodes).
+
+The executables come from the registry of nodes (``throttle_core.registry``):
+one per node of this package, plus ``throttle_container``, which hosts several.
+"""
+import sys
+from pathlib import Path
+
 from setuptools import find_packages, setup
 
+try:
+    from throttle_core.registry import NODES
+except ImportError:                      # building from the source tree without an install
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "throttle_core"))
+    from throttle_core.registry import NODES
+
 PACKAGE = "throttle_nodes"
-NODES = {
-    "engine_plant": "engine_plant",
-    "sensor_filters": "sensor_filters",
-    "speed_reference": "speed_reference",
-    "speed_surface": "speed_surface",
-    "manifold_surface": "manifold_surface",
-    "adaptation": "adaptation",
-    "recorder": "recorder",
-}
 
 setup(
     name=PACKAGE,
-    version="0.1.0",
+    version="0.2.0",
     packages=find_packages(exclude=["test"]),
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
@@ -27,5 +31,6 @@ setup(
     description="rclpy nodes of the sliding-mode throttle-control graph",
     license="Apache-2.0",
     entry_points={"console_scripts": [
-        f"{exe} = {PACKAGE}.{module}:main" for exe, module in NODES.items()]},
+        *(spec.entry_point for spec in NODES.values() if spec.package == PACKAGE),
+        "throttle_container = throttle_nodes.process:container_main"]},
 )

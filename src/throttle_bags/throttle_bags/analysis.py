@@ -1,10 +1,12 @@
-"""Metrics of a run, from a bag of the graph or from the offline simulator, and the error table.
+"""Metrics of a run, from a bag of the graph or from the offline simulator, and its outcome.
 
-:func:`bag_arrays` turns a bag into the same per-signal arrays the offline
-simulator returns (``t``, ``speed``, ``speed_des``, ``s1``, ...), aligned on
-the sample stamps; :func:`run_metrics` computes the metrics of
-:mod:`throttle_core.metrics` on either; :func:`analyse_run` writes
-``metrics.json`` into a run folder and prints the table.
+Both kinds of run are a :class:`throttle_core.simulator.Run` (``run[topic][signal]``
+at the sample stamps; a bag through :func:`throttle_bags.reader.aligned`), so
+one function computes the metrics of either.  :func:`outcome` says whether a
+run is to be trusted: the actuator must have been tracking until the end
+(no latched trip), the engine must not have stalled, the plant must have run
+every sample; a run that fails any of these is DEGRADED, with the reasons,
+whatever its tracking error.
 """
 from __future__ import annotations
 
@@ -16,73 +18,96 @@ import numpy as np
 
 from throttle_core import metrics as m
 from throttle_core.report import table
-from throttle_core.units import rad_s_to_rpm
+from throttle_core.units import rad_s_to_rpm, rpm_to_rad_s
 
-from .reader import read_bag
+from .figures import plot_run
+from .reader import aligned, read_bag
 
-#: offline signal name -> (topic, field) in the bag
-BAG_SIGNALS = {
-    "speed": ("engine/ground_truth", "speed_rad_s"),
-    "air_mass": ("engine/ground_truth", "air_mass_kg"),
-    "pressure": ("engine/ground_truth", "manifold_pressure_pa"),
-    "plate": ("engine/ground_truth", "plate_rad"),
-    "torque_delayed": ("engine/ground_truth", "torque_delayed_nm"),
-    "load": ("engine/ground_truth", "load_nm"),
-    "speed_meas": ("engine/speed", "crankshaft/velocity"),
-    "speed_filtered": ("sensor_filters/state", "speed_filtered_rad_s"),
-    "air_mass_meas": ("sensor_filters/state", "air_mass_kg"),
-    "speed_des": ("speed_surface/state", "speed_des_rad_s"),
-    "accel_des": ("speed_surface/state", "accel_des_rad_s2"),
-    "s1": ("speed_surface/state", "s1_rad_s"),
-    "torque_des": ("speed_surface/state", "torque_des_nm"),
-    "mass_des": ("speed_surface/state", "mass_des_kg"),
-    "advance": ("speed_surface/state", "advance_s"),
-    "ct_hat": ("speed_surface/state", "ct_hat"),
-    "s2": ("manifold_surface/state", "s2_kg"),
-    "mass_des_filtered": ("manifold_surface/state", "mass_des_filtered_kg"),
-    "flow_in_des": ("manifold_surface/state", "flow_in_des_kg_s"),
-    "plate_des": ("manifold_surface/state", "plate_des_rad"),
-    "max_hat": ("manifold_surface/state", "max_hat_kg_s"),
-    "plate_cmd": ("throttle/command", "throttle_plate"),
-}
+#: An engine below this speed for longer than STALL_S has stalled.
+STALL_RPM = 500.0
+STALL_S = 0.1
+
+#: Topics carrying the actuator's ``enabled`` flag, by controller.
+ACTUATOR_STATE = {"sliding": "manifold_surface/state", "pi": "pi_controller/state"}
 
 
-def bag_arrays(data: dict) -> dict:
-    """Offline-simulator-shaped arrays from ``read_bag`` output, on the plant's sample stamps."""
-    truth = data["engine/ground_truth"]
-    stamps = truth.stamp_ns
-    out = {"t": (stamps - stamps[0]) * 1e-9, "stamp_ns": stamps}
-    for name, (topic, field) in BAG_SIGNALS.items():
-        if topic in data and field in data[topic].fields:
-            out[name] = data[topic].at(stamps, field)
-    return out
+def tracking(run, settle: float) -> dict:
+    """RMS, peak and mean of true speed minus reference after ``settle`` [rpm]."""
+    speed, ref = run.speed, run.speed_des
+    ok = np.isfinite(speed) & np.isfinite(ref)
+    if speed.ndim == 2:
+        return {k: v for k, v in m.tracking_error(run.t, speed, ref, settle).items()}
+    return {k: float(v) for k, v in m.tracking_error(run.t[ok], speed[ok], ref[ok], settle).items()}
 
 
-def run_metrics(arrays: dict, scenario) -> dict:
-    """Metrics of one run (1-D arrays as from :func:`bag_arrays` or one offline draw)."""
-    t = np.asarray(arrays["t"])
+def run_metrics(run, scenario) -> dict:
+    """Metrics of one run (one engine)."""
+    t = run.t
     settle = scenario.settle_time
     plant = scenario.params["engine_plant"]
     out = {"scenario": scenario.name, "samples": int(t.size), "settle_time_s": settle,
-           "duration_s": float(t[-1] + scenario.sample_period) if t.size else 0.0}
-    complete = np.isfinite(arrays["speed"]) & np.isfinite(arrays["speed_des"])
-    out["tracking"] = {k: float(v) for k, v in m.tracking_error(
-        t[complete], arrays["speed"][complete], arrays["speed_des"][complete], settle).items()}
-    for name in ("s1", "s2"):
-        if name in arrays and np.isfinite(arrays[name]).any():
-            ok = np.isfinite(arrays[name])
-            out[name] = m.surface_stats(t[ok], arrays[name][ok], settle)
-    out["s1"]["rms_rpm"] = float(rad_s_to_rpm(out["s1"]["rms"])) if "s1" in out else math.nan
-    for name, truth in (("ct_hat", plant["plant.ct"]), ("max_hat", plant["plant.max_kg_s"])):
-        if name in arrays and np.isfinite(arrays[name]).any():
-            est = arrays[name]
+           "duration_s": float(t[-1] + scenario.sample_period) if t.size else 0.0,
+           "tracking": tracking(run, settle)}
+    s1 = run.signal("speed_surface/state", "s1_rad_s")
+    if np.isfinite(s1).any():
+        ok = np.isfinite(s1)
+        out["s1"] = m.surface_stats(t[ok], s1[ok], settle)
+        out["s1"]["rms_rpm"] = float(rad_s_to_rpm(out["s1"]["rms"]))
+    s2 = run.signal("manifold_surface/state", "s2_kg")
+    if np.isfinite(s2).any():
+        ok = np.isfinite(s2)
+        out["s2"] = m.surface_stats(t[ok], s2[ok], settle)
+    for name, signal, truth in (("ct_hat", "ct_hat", plant["plant.ct"]),
+                                ("max_hat", "max_hat_kg_s", plant["plant.max_kg_s"])):
+        est = run.signal("adaptation/estimates", signal)
+        if np.isfinite(est).any():
             conv = m.convergence(t, est, truth, band=0.10)
             out[name] = {"final": float(est[-1]), "truth": truth, "final_ratio": conv["final_ratio"],
                          "time_to_10pct_s": conv["time_s"], "min": float(np.nanmin(est)),
                          "max": float(np.nanmax(est))}
-    if "plate_cmd" in arrays:
-        out["throttle"] = m.throttle_activity(t, arrays["plate_cmd"], settle)
+    command = run.signal("throttle/command", "plate_rad")
+    if np.isfinite(command).any():
+        out["throttle"] = m.throttle_activity(t, command, settle)
     return out
+
+
+def outcome(run, controller: str = "sliding", expected_samples: int | None = None) -> dict:
+    """Was the run healthy?  ``{"ok", "reasons", "trips", "stalled_s", ...}``.
+
+    A trip is the actuator's ``enabled`` falling from 1 to 0 after it first
+    enabled; a stall is the true speed below :data:`STALL_RPM` for more than
+    :data:`STALL_S`.
+    """
+    reasons = []
+    enabled = run.signal(ACTUATOR_STATE[controller], "enabled")
+    seen = np.isfinite(enabled)
+    on = enabled[seen] > 0.5
+    first = int(np.argmax(on)) if on.any() else on.size
+    trips = int(np.sum(np.diff(on[first:].astype(int)) < 0))
+    if not on.any():
+        reasons.append("the actuator never enabled")
+    elif trips:
+        reasons.append(f"the actuator tripped {trips} time(s)")
+    elif not on[-1]:
+        reasons.append("the actuator was not tracking at the end")
+    speed = run.speed
+    low = np.isfinite(speed) & (speed < rpm_to_rad_s(STALL_RPM))
+    longest, current = 0, 0
+    for flag in low:
+        current = current + 1 if flag else 0
+        longest = max(longest, current)
+    h = float(run.t[1] - run.t[0]) if run.t.size > 1 else 0.012
+    stalled = longest * h
+    if stalled > STALL_S:
+        reasons.append(f"the engine stalled (below {STALL_RPM:g} rpm for {stalled:.2f} s)")
+    if expected_samples is not None and run.t.size < expected_samples:
+        reasons.append(f"{run.t.size} of {expected_samples} samples recorded")
+    limp = run.signal("engine/ground_truth", "limp_home")
+    limp_samples = int(np.nansum(limp > 0.5))
+    if limp_samples:
+        reasons.append(f"the throttle driver was in limp-home for {limp_samples} sample(s)")
+    return {"ok": not reasons, "reasons": reasons, "trips": trips, "stalled_s": stalled,
+            "limp_home_samples": limp_samples}
 
 
 def diagnostics_summary(data: dict) -> dict:
@@ -96,33 +121,35 @@ def diagnostics_summary(data: dict) -> dict:
 
 COLUMNS = [("source", "run"), ("scenario", "scenario"), ("rms_rpm", "RMS [rpm]"),
            ("peak_rpm", "peak [rpm]"), ("mean_rpm", "mean [rpm]"), ("s1_rms_rpm", "S1 RMS [rpm]"),
-           ("ct_final", "Ct_hat end"), ("max_final", "MAX_hat end [kg/s]"), ("samples", "samples")]
+           ("ct_final", "Ct_hat end"), ("max_final", "MAX_hat end [kg/s]"), ("samples", "samples"),
+           ("outcome", "outcome")]
 
 
 def table_row(source: str, metrics: dict) -> dict:
-    row = {"source": source, "scenario": metrics["scenario"], "samples": metrics["samples"],
-           **metrics["tracking"], "s1_rms_rpm": metrics.get("s1", {}).get("rms_rpm", math.nan),
-           "ct_final": metrics.get("ct_hat", {}).get("final", math.nan),
-           "max_final": metrics.get("max_hat", {}).get("final", math.nan)}
-    return row
+    """One row of the error table."""
+    return {"source": source, "scenario": metrics["scenario"], "samples": metrics["samples"],
+            **metrics["tracking"], "s1_rms_rpm": metrics.get("s1", {}).get("rms_rpm", math.nan),
+            "ct_final": metrics.get("ct_hat", {}).get("final", math.nan),
+            "max_final": metrics.get("max_hat", {}).get("final", math.nan),
+            "outcome": "OK" if metrics.get("outcome", {}).get("ok", True) else "DEGRADED"}
 
 
 def analyse_run(folder, scenario, print_table: bool = True, figure: bool = True) -> dict:
     """Read ``folder/bag``; write ``folder/metrics.json`` and the figure; print the error table."""
     folder = Path(folder)
     data = read_bag(folder / "bag")
-    arrays = bag_arrays(data)
-    metrics = run_metrics(arrays, scenario)
+    run = aligned(data, scenario)
+    metrics = run_metrics(run, scenario)
+    metrics["outcome"] = outcome(run, scenario.controller,
+                                 expected_samples=len(data["engine/ground_truth"]))
     metrics["topics"] = {topic: len(sig) for topic, sig in sorted(data.items())}
     diag = diagnostics_summary(data)
     if "engine_plant" in diag:
-        plant = diag["engine_plant"]
-        metrics["timing"] = {k: float(v) for k, v in plant.items()
-                             if k.startswith(("latency", "period", "missed", "samples"))}
+        metrics["timing"] = {k: float(v) for k, v in diag["engine_plant"].items()
+                             if k.startswith(("latency", "period", "missed", "samples", "late"))}
     metrics["diagnostics"] = {k: {"level": v["level"], "message": v["message"]} for k, v in diag.items()}
     if figure:
-        from .figures import plot_run
-        metrics["figure"] = str(plot_run(arrays, scenario, folder / f"{scenario.name}.png"))
+        metrics["figure"] = str(plot_run(run, scenario, folder / f"{scenario.name}.png"))
     (folder / "metrics.json").write_text(json.dumps(metrics, indent=2, default=float) + "\n")
     if print_table:
         print(f"Tracking error of the true speed after {scenario.settle_time:.1f} s, from the bag "
@@ -133,6 +160,8 @@ def analyse_run(folder, scenario, print_table: bool = True, figure: bool = True)
             print(f"sensor-to-throttle latency: median {t.get('latency_median_ms', math.nan):.2f} ms, "
                   f"p99 {t.get('latency_p99_ms', math.nan):.2f} ms, "
                   f"max {t.get('latency_max_ms', math.nan):.2f} ms")
+        if not metrics["outcome"]["ok"]:
+            print("DEGRADED: " + "; ".join(metrics["outcome"]["reasons"]))
         print(f"metrics: {folder / 'metrics.json'}")
         if figure:
             print(f"figure:  {metrics['figure']}")

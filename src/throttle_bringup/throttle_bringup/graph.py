@@ -1,42 +1,64 @@
-"""The graph's nodes and how each is started: one list for the launch file and the runner.
+"""What a run of the graph starts: one plan for the launch file and the plain-Python runner.
 
-Both ``launch/throttle_graph.launch.py`` (``ros2 launch``) and
-:mod:`throttle_bringup.run` (plain Python, no ros2 CLI) build their processes
-from :data:`GRAPH` and :func:`node_overrides`, so the two start the same
-nodes with the same parameters.
+:func:`plan` turns the run's choices (scenario, controller, timing mode,
+process grouping, which optional roles, the bag, the real-time option) into
+a :class:`Plan`: the nodes, the processes that host them (one per node, or
+composed in ``throttle_container`` processes, :data:`throttle_core.registry.GROUPINGS`),
+the parameter files, and the run's own overrides per node.  Both
+``launch/throttle_graph.launch.py`` and :mod:`throttle_bringup.run` start
+exactly this, so ``ros2 launch`` and the runner run the same graph.
+
+The overrides are written as a parameter file keyed ``/**/<node>``
+(:func:`write_overrides`): a file, not ``-p``, because ROS applies ``-p``
+like a ``/**`` entry, which a node's own section in an earlier file would
+override, and because a container hosts several nodes whose overrides differ.
 """
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
+import yaml
+
+from throttle_core import registry
 from throttle_core.config import config_dir, scenario_files
+
+DEFAULT_NAMESPACE = "/throttle"
+#: SCHED_FIFO priority of the control chain and the plant under the realtime option
+#: (ros2_control's default controller-manager priority); the recorder and the manager stay
+#: on the default scheduler, below them.
+REALTIME_PRIORITY = 50
+#: Node roles that run at the real-time priority.
+REALTIME_ROLES = ("plant", "sensing", "reference", "controller")
 
 
 @dataclass(frozen=True)
-class NodeSpec:
-    """One process of the graph."""
+class Process:
+    """One process of a run: an executable hosting one or several nodes."""
 
+    name: str
     package: str
     executable: str
-    name: str
-    #: 'plant' (the clock source, replaced by the engine interface on a car),
-    #: 'controller', 'reference' (replaced by an external planner) or 'recorder'
-    role: str
+    nodes: tuple
+    arguments: tuple = ()
+
+    @property
+    def composed(self) -> bool:
+        """Several nodes in one ``throttle_container``."""
+        return len(self.nodes) > 1
 
 
-GRAPH = (
-    NodeSpec("throttle_nodes", "recorder", "recorder", "recorder"),
-    NodeSpec("throttle_nodes", "sensor_filters", "sensor_filters", "controller"),
-    NodeSpec("throttle_nodes", "speed_reference", "speed_reference", "reference"),
-    NodeSpec("throttle_nodes", "speed_surface", "speed_surface", "controller"),
-    NodeSpec("throttle_nodes", "manifold_surface", "manifold_surface", "controller"),
-    NodeSpec("throttle_nodes", "adaptation", "adaptation", "controller"),
-    NodeSpec("throttle_nodes", "engine_plant", "engine_plant", "plant"),
-)
+@dataclass
+class Plan:
+    """The nodes, processes, parameter files and overrides of a run."""
 
-DEFAULT_NAMESPACE = "/throttle"
+    names: list
+    processes: list
+    files: list
+    overrides: dict = field(default_factory=dict)
+    lockstep: bool = True
+    controller: str = "sliding"
 
 
 def parameter_files(scenario: str | None) -> list[Path]:
@@ -46,29 +68,85 @@ def parameter_files(scenario: str | None) -> list[Path]:
     return [config_dir() / "defaults.yaml"]
 
 
-def node_overrides(spec: NodeSpec, lockstep: bool, bag_path: str | None = None,
-                   storage: str = "mcap", roles=("plant", "controller", "reference", "recorder")) -> dict:
-    """Parameters set on top of the files: the timing mode and the recorder's bag."""
-    if spec.role == "plant":
-        # The plant is the clock source: it runs on the wall clock in both modes, and
-        # starts once every other node reports its inputs connected.
-        values = {"use_sim_time": False, "lockstep": lockstep,
-                  "start_nodes": ",".join(s.name for s in GRAPH if s.role in roles and s.role != "plant")}
-    else:
-        values = {"use_sim_time": lockstep}
-    if spec.role == "recorder":
-        values.update(bag_path=str(bag_path or ""), storage=storage)
-    return values
+def plan(scenario: str | None = None, *, controller: str | None = None, lockstep: bool = True,
+         grouping: str = "control", roles=None, bag_path: str | None = None,
+         storage: str = "mcap", realtime: bool = False) -> Plan:
+    """The plan of one run; ``roles`` limits the optional roles (default: all)."""
+    files = parameter_files(scenario)
+    if controller is None:
+        controller = _scenario_controller(files)
+    present = set(registry.OPTIONAL_ROLES) if roles is None else set(roles)
+    wanted_roles = {"sensing", "controller", "manager"} | present
+    names = registry.node_names(controller, roles=wanted_roles)
+    managed = registry.managed_names(names)
+    if not managed:
+        names.remove("lifecycle_manager")
+    processes = []
+    for process, members in registry.process_groups(grouping, names):
+        if len(members) == 1:
+            spec = registry.NODES[members[0]]
+            processes.append(Process(process, spec.package, spec.executable, tuple(members)))
+        else:
+            processes.append(Process(process, "throttle_nodes", "throttle_container",
+                                     tuple(members), ("--nodes", ",".join(members))))
+    overrides = node_overrides(names, lockstep, bag_path, storage, realtime)
+    return Plan(names, processes, files, overrides, lockstep, controller)
 
 
-def executable_path(spec: NodeSpec) -> Path:
-    """Where ``ros2 run`` finds the node: ``<prefix>/lib/<package>/<executable>``."""
+def _scenario_controller(files) -> str:
+    controller = "sliding"
+    for path in files:
+        data = yaml.safe_load(Path(path).read_text()) or {}
+        section = data.get("/**/analysis", {}).get("ros__parameters", {})
+        controller = section.get("controller", controller)
+    return controller
+
+
+def node_overrides(names, lockstep: bool, bag_path=None, storage="mcap", realtime=False) -> dict:
+    """Parameters a run sets on top of the files: timing mode, start gate, bring-up, bag, RT."""
+    out = {}
+    cpus = os.cpu_count() or 1
+    for name in names:
+        spec = registry.NODES[name]
+        values = {"use_sim_time": bool(lockstep)}
+        if spec.role == "plant":
+            values["start_nodes"] = ",".join(
+                n for n in names if registry.NODES[n].role not in ("plant", "manager"))
+        if spec.role == "manager":
+            values["node_names"] = ",".join(registry.managed_names(names))
+        if spec.role == "recorder":
+            values.update(bag_path=str(bag_path or ""), storage=storage)
+        if realtime:
+            fast = spec.role in REALTIME_ROLES
+            values["realtime.priority"] = REALTIME_PRIORITY if fast else 0
+            if cpus >= 2:     # the control path on the last CPU, the rest on the first
+                values["realtime.cpus"] = str(cpus - 1) if fast else "0"
+        out[name] = values
+    return out
+
+
+def write_overrides(path: Path, overrides: dict) -> Path:
+    """The overrides as a parameter file, one ``/**/<node>`` section each."""
+    sections = {f"/**/{name}": {"ros__parameters": values} for name, values in overrides.items()}
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(yaml.safe_dump(sections, sort_keys=True))
+    return path
+
+
+def executable_path(package: str, executable: str) -> Path:
+    """Where ``ros2 run`` finds an executable: ``<prefix>/lib/<package>/<executable>``."""
     for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
-        if not prefix:
-            continue
-        candidate = Path(prefix) / "lib" / spec.package / spec.executable
-        if candidate.is_file():
-            return candidate
+        if prefix:
+            candidate = Path(prefix) / "lib" / package / executable
+            if candidate.is_file():
+                return candidate
     raise FileNotFoundError(
-        f"{spec.package}/{spec.executable} is not installed on AMENT_PREFIX_PATH: "
-        "build the workspace (colcon build) and source install/setup.sh")
+        f"{package}/{executable} is not installed on AMENT_PREFIX_PATH: build the workspace "
+        "(colcon build) and source install/setup.sh")
+
+
+def remappings(namespace: str, clock_topic: str | None, lockstep: bool) -> list[tuple[str, str]]:
+    """Remappings of every process: ``/clock`` to the vehicle's own clock, if asked."""
+    if lockstep and clock_topic and clock_topic != "/clock":
+        return [("/clock", clock_topic)]
+    return []

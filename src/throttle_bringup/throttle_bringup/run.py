@@ -1,45 +1,88 @@
-"""Start the graph as separate processes, watch them, stop them cleanly: no ros2 CLI needed.
+"""Start the graph as processes, watch them, stop them cleanly: no ros2 CLI needed.
 
-``python -m throttle_bringup.run [SCENARIO] [--realtime] [--namespace NS] [--out DIR]``
+``python -m throttle_bringup.run [SCENARIO] [--no-lockstep] [--grouping G] [--controller C]
+[--realtime] [--namespace NS] [--out DIR] [--storage S] [--domain N]``
 
-It starts every node of :data:`throttle_bringup.graph.GRAPH` as its own
-process, from the installed executables (``<prefix>/lib/<pkg>/<exe>``, where
-``ros2 run`` looks) with the same parameter files and overrides the launch
-file uses.  The run ends when the plant has simulated ``duration_s``: the
-other nodes then get SIGINT (the recorder last, so it closes a complete bag).
-A node that exits early is reported and fails the run; SIGINT or SIGTERM to
-the runner stops the whole graph cleanly.
+It starts the processes of :func:`throttle_bringup.graph.plan` (the same the
+launch file starts), from the installed executables (``<prefix>/lib/<pkg>/<exe>``,
+where ``ros2 run`` looks), with the same parameter files and overrides.  The
+lifecycle manager brings the managed nodes up; the plant samples once the
+graph is ready.  The run ends when the plant has simulated ``duration_s``:
+the other processes then get SIGINT (the recorder last, so it closes a
+complete bag).
 
-Each run gets a folder ``bags/<scenario>_<time>/`` holding ``bag/`` (rosbag2),
-``logs/<node>.log`` and, after the run, ``metrics.json`` and the error table
-computed from the bag.
+Supervision: a process that exits early is reported and fails the run;
+SIGINT or SIGTERM to the runner stop the whole graph cleanly (more signals
+while stopping are ignored); every child gets ``PR_SET_PDEATHSIG``, so if the
+runner is killed its nodes end too.  The run has its own DDS domain
+(:func:`choose_domain`, printed) unless ``ROS_DOMAIN_ID`` or ``--domain`` is
+given, so a second run beside it is not disturbed.
+
+Each run gets a folder ``bags/<scenario>_<time>/`` holding ``bag/``
+(rosbag2), ``logs/<process>.log``, ``params/`` (the run's parameter files)
+and, after the run, ``metrics.json``, the figure and the error table from the
+bag.  Exit status: 0 healthy, 1 failed (a process died, the graph did not
+finish), 2 invalid configuration, 3 DEGRADED (finished, but the actuator
+tripped, the engine stalled or samples were lost; the reasons are printed).
 """
 from __future__ import annotations
 
 import argparse
+import ctypes
+import ctypes.util
+import fcntl
 import os
 import shutil
 import signal
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import yaml
-
+from throttle_bags.analysis import analyse_run
+from throttle_core.config import load_scenario
+from throttle_core.maps import MapError
 from throttle_core.parameters import ParameterError
-from throttle_core.simulator import load_scenario
 
-from .graph import DEFAULT_NAMESPACE, GRAPH, NodeSpec, executable_path, node_overrides, parameter_files
+from .graph import DEFAULT_NAMESPACE, Process, executable_path, plan, remappings, write_overrides
 
 STOP_TIMEOUT_S = 10.0
+#: Domains the runner picks from (Fast DDS uses domain ids up to 232).
+DOMAIN_RANGE = range(110, 230)
+_PR_SET_PDEATHSIG = 1
+
+
+def choose_domain() -> tuple[int, object]:
+    """A ROS domain no other run of this machine holds: (id, lock to keep while it runs)."""
+    folder = Path(tempfile.gettempdir()) / "throttle_domains"
+    folder.mkdir(exist_ok=True)
+    start = os.getpid() % len(DOMAIN_RANGE)
+    for i in range(len(DOMAIN_RANGE)):
+        domain = DOMAIN_RANGE[(start + i) % len(DOMAIN_RANGE)]
+        handle = open(folder / f"{domain}.lock", "w")
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            handle.close()
+            continue
+        return domain, handle
+    raise RuntimeError("no free ROS domain id in 110-229")
+
+
+def _die_with_parent():
+    """In the child: receive SIGTERM when the runner goes, however it goes."""
+    libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
+    libc.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
 
 
 @dataclass
-class Process:
-    spec: NodeSpec
+class Running:
+    """One started process."""
+
+    process: Process
     popen: subprocess.Popen
     log: Path
     returncode: int | None = None
@@ -47,14 +90,19 @@ class Process:
 
 @dataclass
 class RunResult:
+    """How a run went."""
+
     ok: bool
     folder: Path
     bag: Path
     failures: list = field(default_factory=list)
     wall_s: float = 0.0
     processes: list = field(default_factory=list)
-    #: CPU seconds (user + system) of each node, read just before the graph is stopped
+    #: CPU seconds (user + system) of each process, read while it lived
     cpu_s: dict = field(default_factory=dict)
+    domain: int | None = None
+    #: wall time from the plant's first sample to its exit [s]
+    loop_s: float | None = None
 
 
 def cpu_seconds(pid: int) -> float:
@@ -67,69 +115,77 @@ def cpu_seconds(pid: int) -> float:
 
 
 class GraphRunner:
-    """Start, watch and stop the node processes of one run."""
+    """Start, watch and stop the processes of one run."""
 
-    def __init__(self, scenario: str | None, *, lockstep: bool = True, namespace: str = DEFAULT_NAMESPACE,
+    def __init__(self, scenario: str | None, *, lockstep: bool = True, grouping: str = "control",
+                 controller: str | None = None, namespace: str = DEFAULT_NAMESPACE,
                  out: Path | None = None, storage: str = "mcap", roles=None, extra_params=None,
-                 env=None, label: str | None = None):
+                 env=None, label: str | None = None, realtime: bool = False,
+                 clock_topic: str | None = None, domain: int | None = None):
         self.scenario = scenario
         self.lockstep = lockstep
         self.namespace = namespace
-        self.storage = storage
-        self.roles = set(roles) if roles else {"plant", "controller", "reference", "recorder"}
-        self.extra_params = extra_params or {}
+        stem = label or (Path(scenario).stem if scenario else "defaults")
+        self.folder = Path(out) if out else Path("bags") / f"{stem}_{time.strftime('%Y%m%d_%H%M%S')}"
+        self.bag = self.folder / "bag"
+        self.plan = plan(scenario, controller=controller, lockstep=lockstep, grouping=grouping,
+                         roles=roles, bag_path=str(self.bag.resolve()), storage=storage,
+                         realtime=realtime)
+        for node, values in (extra_params or {}).items():
+            self.plan.overrides.setdefault(node, {}).update(values)
         self.env = dict(os.environ if env is None else env)
         # node logs straight to their files, so a crash leaves its last words
         self.env.setdefault("RCUTILS_LOGGING_BUFFERED_STREAM", "0")
         self.env.setdefault("PYTHONUNBUFFERED", "1")
-        stem = label or (Path(scenario).stem if scenario else "defaults")
-        self.folder = Path(out) if out else Path("bags") / f"{stem}_{time.strftime('%Y%m%d_%H%M%S')}"
-        self.bag = self.folder / "bag"
-        self.files = parameter_files(scenario)
-        self.processes: list[Process] = []
+        self.env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        self._domain_lock = None
+        if domain is not None:
+            self.env["ROS_DOMAIN_ID"] = str(domain)
+        elif "ROS_DOMAIN_ID" not in self.env:
+            chosen, self._domain_lock = choose_domain()
+            self.env["ROS_DOMAIN_ID"] = str(chosen)
+        self.domain = int(self.env["ROS_DOMAIN_ID"])
+        self.remap = remappings(namespace, clock_topic, lockstep)
+        self.running: list[Running] = []
         self.cpu_s: dict = {}
-        self._stopping = False       # set by request_stop() or stop()
+        self.loop_s: float | None = None
+        self._stopping = False
 
-    def overrides_file(self) -> Path:
-        """Write the run's own parameters (mode, bag, extra) as the last parameter file.
-
-        A file rather than ``-p``: ROS applies ``-p`` like a ``/**`` entry, which a
-        node's own section in an earlier file would override.
-        """
-        sections = {}
-        for spec in GRAPH:
-            values = node_overrides(spec, self.lockstep, self.bag, self.storage, self.roles)
-            values.update(self.extra_params.get(spec.name, {}))
-            sections[f"/**/{spec.name}"] = {"ros__parameters": values}
+    def parameter_files(self) -> list[Path]:
+        """Copy the run's parameter files into ``params/`` and add the overrides, last."""
         folder = self.folder / "params"
         folder.mkdir(parents=True, exist_ok=True)
-        for i, source in enumerate(self.files):      # the run keeps its own copy of its parameters
-            shutil.copyfile(source, folder / f"{i}_{Path(source).name}")
-        path = folder / f"{len(self.files)}_run_overrides.yaml"
-        path.write_text(yaml.safe_dump(sections, sort_keys=True))
-        return path
+        files = []
+        for i, source in enumerate(self.plan.files):
+            files.append(Path(shutil.copyfile(source, folder / f"{i}_{Path(source).name}")))
+        files.append(write_overrides(folder / f"{len(files)}_run_overrides.yaml", self.plan.overrides))
+        return files
 
-    def command(self, spec: NodeSpec, overrides: Path) -> list[str]:
-        args = [str(executable_path(spec)), "--ros-args", "-r", f"__ns:={self.namespace}",
-                "-r", f"__node:={spec.name}"]
-        for path in [*self.files, overrides]:
+    def command(self, process: Process, files) -> list[str]:
+        """The command line of one process (``ros2 run`` would build the same)."""
+        args = [str(executable_path(process.package, process.executable)), *process.arguments,
+                "--ros-args", "-r", f"__ns:={self.namespace}"]
+        if not process.composed:
+            args += ["-r", f"__node:={process.nodes[0]}"]
+        for source, target in self.remap:
+            args += ["-r", f"{source}:={target}"]
+        for path in files:
             args += ["--params-file", str(path)]
         return args
 
     def start(self):
+        """Start every process of the plan."""
         (self.folder / "logs").mkdir(parents=True, exist_ok=True)
-        overrides = self.overrides_file()
-        for spec in GRAPH:
-            if spec.role not in self.roles:
-                continue
-            log = self.folder / "logs" / f"{spec.name}.log"
-            handle = open(log, "w")
-            popen = subprocess.Popen(self.command(spec, overrides), stdout=handle, stderr=subprocess.STDOUT,
-                                     env=self.env, start_new_session=True)
-            handle.close()
-            self.processes.append(Process(spec, popen, log))
+        files = self.parameter_files()
+        for process in self.plan.processes:
+            log = self.folder / "logs" / f"{process.name}.log"
+            with open(log, "w") as handle:
+                popen = subprocess.Popen(self.command(process, files), stdout=handle,
+                                         stderr=subprocess.STDOUT, env=self.env,
+                                         start_new_session=True, preexec_fn=_die_with_parent)
+            self.running.append(Running(process, popen, log))
 
-    def _signal(self, proc: Process, sig):
+    def _signal(self, proc: Running, sig):
         if proc.popen.poll() is None:
             try:
                 proc.popen.send_signal(sig)
@@ -137,16 +193,16 @@ class GraphRunner:
                 pass
 
     def stop(self, first=signal.SIGINT):
-        """SIGINT (then SIGTERM, then SIGKILL) every node; the recorder last."""
+        """SIGINT (then SIGTERM, then SIGKILL) every process; the recorder last."""
         self._stopping = True
-        order = sorted(self.processes, key=lambda p: p.spec.role == "recorder")
+        order = sorted(self.running, key=lambda p: "recorder" in p.process.nodes)
         for proc in order:
-            if proc.spec.role == "recorder":
-                time.sleep(0.5)             # let the last messages reach it
+            if "recorder" in proc.process.nodes:
+                time.sleep(0.3)             # let the last messages reach it
             self._signal(proc, first)
             self._wait(proc)
 
-    def _wait(self, proc: Process):
+    def _wait(self, proc: Running):
         for sig in (None, signal.SIGTERM, signal.SIGKILL):
             if sig is not None:
                 self._signal(proc, sig)
@@ -160,8 +216,9 @@ class GraphRunner:
         """Ask a running :meth:`run` (in another thread) to stop the graph; exits are then no failure."""
         self._stopping = True
 
-    def process(self, name: str) -> Process:
-        return next(p for p in self.processes if p.spec.name == name)
+    def process(self, node: str) -> Running:
+        """The running process hosting ``node``."""
+        return next(p for p in self.running if node in p.process.nodes)
 
     def watch(self, timeout_s: float | None = None, actions=()) -> list[str]:
         """Wait until the plant finishes (or ``timeout_s``); return the failures.
@@ -172,58 +229,71 @@ class GraphRunner:
         failures = []
         start = time.monotonic()
         pending = sorted(actions, key=lambda a: a[0])
-        plant = next((p for p in self.processes if p.spec.role == "plant"), None)
+        plant = next((p for p in self.running if "engine_plant" in p.process.nodes), None)
         sampling_since = None
         while not self._stopping:
-            for proc in self.processes:        # CPU time, last read while each node was alive
+            for proc in self.running:        # CPU time, last read while each process was alive
                 if proc.popen.poll() is None:
-                    self.cpu_s[proc.spec.name] = cpu_seconds(proc.popen.pid)
-            if pending and sampling_since is None and plant is not None and _log_says(plant.log, "running"):
+                    self.cpu_s[proc.process.name] = cpu_seconds(proc.popen.pid)
+            if sampling_since is None and plant is not None and _log_says(plant.log, "running:"):
                 sampling_since = time.monotonic()
-            while pending and sampling_since is not None and time.monotonic() - sampling_since >= pending[0][0]:
+            while pending and sampling_since is not None and \
+                    time.monotonic() - sampling_since >= pending[0][0]:
                 pending.pop(0)[1](self)
-            for proc in self.processes:
+            for proc in self.running:
                 code = proc.popen.poll()
                 if code is None or proc.returncode is not None:
                     continue
                 proc.returncode = code
                 if proc is plant and code == 0:
                     continue
-                failures.append(f"node {proc.spec.name} exited with status {code} "
+                failures.append(f"{proc.process.name} exited with status {code} "
                                 f"(log: {proc.log}):\n    " + _tail(proc.log))
-            if failures or (plant is not None and plant.returncode == 0):
+            if plant is not None and plant.returncode == 0:
+                if sampling_since is not None:
+                    self.loop_s = time.monotonic() - sampling_since
+                return failures
+            if failures:
                 return failures
             if timeout_s is not None and time.monotonic() - start > timeout_s:
-                return failures if plant is not None else []
-            time.sleep(0.05)
+                if plant is not None:
+                    failures.append(f"the plant did not finish within {timeout_s:g} s")
+                return failures
+            time.sleep(0.02)
         return failures
 
     def run(self, timeout_s: float | None = None, actions=()) -> RunResult:
+        """Start, watch until done, stop; signals to this process stop the graph cleanly."""
         started = time.monotonic()
-        # signal handlers belong to the main thread; a runner in another thread leaves them be
         main_thread = threading.current_thread() is threading.main_thread()
-        previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)} if main_thread else {}
+        previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)} \
+            if main_thread else {}
+        interrupted = []
 
-        def interrupted(signum, _frame):
-            raise KeyboardInterrupt(signum)
+        def on_signal(signum, _frame):
+            if not interrupted:
+                interrupted.append(signum)
+                self._stopping = True
 
         for s in previous:
-            signal.signal(s, interrupted)
+            signal.signal(s, on_signal)
         failures = []
         try:
             self.start()
             failures = self.watch(timeout_s, actions)
-        except KeyboardInterrupt:
-            failures = ["interrupted"]
         finally:
             self.stop()
             for s, handler in previous.items():
                 signal.signal(s, handler)
-        for proc in self.processes:
-            if proc.spec.role == "recorder" and proc.returncode not in (0, None):
+            if self._domain_lock is not None:
+                self._domain_lock.close()
+        if interrupted:
+            failures.append(f"interrupted by signal {interrupted[0]}")
+        for proc in self.running:
+            if "recorder" in proc.process.nodes and proc.returncode not in (0, None):
                 failures.append(f"recorder exited with status {proc.returncode} (log: {proc.log})")
         return RunResult(not failures, self.folder, self.bag, failures, time.monotonic() - started,
-                         self.processes, self.cpu_s)
+                         self.running, self.cpu_s, self.domain, self.loop_s)
 
 
 def _log_says(path: Path, text: str) -> bool:
@@ -241,35 +311,50 @@ def _tail(path: Path, lines: int = 5) -> str:
 
 
 def main(argv=None) -> int:
+    """Command line: one run of the graph, its error table and outcome."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("scenario", nargs="?", default="fig11_experiment_3hz")
-    parser.add_argument("--realtime", action="store_true", help="83.3 Hz wall clock, not lock-step")
+    parser.add_argument("--no-lockstep", action="store_true",
+                        help="real time on the wall clock at 83.3 Hz, not the deterministic lock-step")
+    parser.add_argument("--grouping", choices=("isolated", "control", "single"), default="control",
+                        help="nodes per process (default: the control chain composed)")
+    parser.add_argument("--controller", choices=("sliding", "pi"),
+                        help="default: the scenario's analysis.controller")
+    parser.add_argument("--realtime", action="store_true",
+                        help="SCHED_FIFO, memory lock, CPU pinning, frozen GC (needs root)")
     parser.add_argument("--namespace", default=DEFAULT_NAMESPACE)
     parser.add_argument("--out", type=Path, help="run folder (default bags/<scenario>_<time>)")
     parser.add_argument("--storage", choices=("mcap", "sqlite3"), default="mcap")
+    parser.add_argument("--domain", type=int, help="ROS domain id (default: a free one)")
     parser.add_argument("--no-analysis", action="store_true")
     args = parser.parse_args(argv)
     try:
         scenario = load_scenario(args.scenario)     # fail fast, with the reason, before any process
-    except (ParameterError, FileNotFoundError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
+    except (ParameterError, FileNotFoundError, MapError) as exc:
+        for line in str(exc).splitlines():
+            print(f"error: {line}", file=sys.stderr)
         return 2
-    runner = GraphRunner(args.scenario, lockstep=not args.realtime, namespace=args.namespace,
-                         out=args.out, storage=args.storage)
-    mode = "real time" if args.realtime else "lock-step"
-    print(f"running {scenario.name} through the node graph ({mode}, {len(GRAPH)} processes, "
-          f"{scenario.duration:.1f} s simulated) -> {runner.folder}")
+    extra = {"recorder": {"split_duration_s": 0.0}} if args.storage == "sqlite3" else None
+    runner = GraphRunner(args.scenario, lockstep=not args.no_lockstep, grouping=args.grouping,
+                         controller=args.controller, namespace=args.namespace, out=args.out,
+                         storage=args.storage, realtime=args.realtime, domain=args.domain,
+                         extra_params=extra)
+    mode = "real time" if args.no_lockstep else "lock-step"
+    print(f"running {scenario.name} through the node graph ({mode}, {len(runner.plan.names)} nodes "
+          f"in {len(runner.plan.processes)} processes, {args.grouping} grouping, "
+          f"{scenario.duration:.1f} s simulated, ROS_DOMAIN_ID {runner.domain}) -> {runner.folder}")
     result = runner.run()
+    loop = f", sample loop {scenario.duration / result.loop_s:.2f} x" if result.loop_s else ""
     print(f"graph finished in {result.wall_s:.1f} s wall "
-          f"({scenario.duration / result.wall_s:.2f} x real time)")
+          f"({scenario.duration / result.wall_s:.2f} x real time{loop})")
     if not result.ok:
         for failure in result.failures:
             print(f"FAILED: {failure}", file=sys.stderr)
         return 1
-    if not args.no_analysis:
-        from throttle_bags.analysis import analyse_run
-        analyse_run(result.folder, scenario, print_table=True)
-    return 0
+    if args.no_analysis:
+        return 0
+    metrics = analyse_run(result.folder, scenario, print_table=True)
+    return 0 if metrics["outcome"]["ok"] else 3
 
 
 if __name__ == "__main__":

@@ -1,19 +1,31 @@
-"""Stepper-motor throttle actuator: 900 deg/s, 0.9 deg steps (paper section 6).
+"""The throttle actuator: stepper (paper section 6), its supervisor, and the throttle driver's gate.
 
-The stepper holds an integer step count from the plate's closed stop; each
-12 ms sample it moves at most ``max_rate*h`` (10.8 deg, 12 steps) towards the
-step nearest the desired angle.  :meth:`StepperThrottle.update` with
-``enabled=False`` drives it towards the safe position at the same rate.
+:class:`StepperThrottle` holds an integer step count from the plate's closed
+stop; each 12 ms sample it moves at most ``max_rate*h`` (10.8 deg, 12 steps)
+towards the step nearest the desired angle, or towards the safe angle when not
+enabled.
+
+:class:`ActuatorSupervisor` is the actuator's state: disabled, armed (enables
+on the next valid sample, starting from the measured plate: bumpless),
+enabled, or tripped with a latched reason.  Only an explicit re-arm clears a
+trip.
+
+:class:`ThrottleDriver` is the receiving end of ``throttle/command`` (the plant
+simulator stands for the throttle body's driver): it accepts a command only
+when its stamp is within ``[now - timeout, now + tolerance]``, newer than the
+last one taken, finite, inside the plate's stops and reachable from the last
+applied command at the stepper's rate; with no valid command for the timeout,
+or with more than one publisher on the topic, it springs the plate closed.
 """
 from __future__ import annotations
 
 import math
 
-import numpy as np
+from . import ops
 
 
 class StepperThrottle:
-    """Rate-limited, quantised throttle plate command.
+    """Rate-limited, quantised throttle plate command (both backends).
 
     Parameters
     ----------
@@ -22,12 +34,13 @@ class StepperThrottle:
     sample_period : float, s
     angle_range : (float, float), rad; plate stops
     safe_angle : float, rad; where the plate goes on a fault (closed / idle)
-    n : int; draws
+    n : None (one engine) or number of draws
     """
 
     def __init__(self, *, step=math.radians(0.9), max_rate=math.radians(900.0),
                  sample_period=0.012, angle_range=(math.radians(0.926), math.radians(79.56)),
-                 safe_angle=None, n=1):
+                 safe_angle=None, n=None):
+        self.xp = ops.backend(n)
         self.step = float(step)
         self.min_angle, self.max_angle = (float(a) for a in angle_range)
         if not self.max_angle > self.min_angle:
@@ -35,12 +48,12 @@ class StepperThrottle:
         self.max_steps = int(math.floor((self.max_angle - self.min_angle) / self.step + 1e-9))
         self.steps_per_sample = max(1, int(math.floor(max_rate * sample_period / self.step + 1e-9)))
         safe = self.min_angle if safe_angle is None else float(safe_angle)
-        self.safe_steps = self._to_steps(safe)
-        self.position = np.full(n, self.safe_steps, dtype=int)
+        self.safe_steps = self.xp.quantize((safe - self.min_angle) / self.step, self.max_steps)
+        self.position = self.xp.full(0.0) * 0 + self.safe_steps
 
-    def _to_steps(self, angle):
-        steps = np.rint((np.asarray(angle, dtype=float) - self.min_angle) / self.step)
-        return np.clip(np.nan_to_num(steps, nan=0.0), 0, self.max_steps).astype(int)
+    def to_steps(self, angle):
+        """Nearest step count of ``angle`` [rad] inside the stops (NaN: the closed stop)."""
+        return self.xp.quantize((angle - self.min_angle) / self.step, self.max_steps)
 
     @property
     def angle(self):
@@ -48,23 +61,175 @@ class StepperThrottle:
         return self.min_angle + self.position * self.step
 
     @property
-    def safe_angle(self):
+    def safe_angle(self) -> float:
+        """The safe plate angle [rad], on the step grid."""
         return self.min_angle + self.safe_steps * self.step
 
+    @property
+    def max_move(self) -> float:
+        """Largest move in one sample [rad] (10.8 deg at 900 deg/s and 12 ms)."""
+        return self.steps_per_sample * self.step
+
     def reset(self, angle=None):
-        """Place the stepper at ``angle`` (the safe position if None) without moving limits."""
-        target = self.safe_steps if angle is None else self._to_steps(angle)
-        self.position = np.broadcast_to(target, self.position.shape).astype(int).copy()
+        """Place the stepper at ``angle`` (the safe position if None) at once."""
+        target = self.safe_steps if angle is None else self.to_steps(angle)
+        self.position = self.xp.full(0.0) * 0 + target
 
     def update(self, angle_des, enabled=True):
-        """Move towards ``angle_des`` (or the safe angle if not enabled); return the angle [rad].
-
-        A non-finite ``angle_des`` is treated as a fault: the stepper heads for
-        the safe position.
-        """
-        angle_des = np.broadcast_to(np.asarray(angle_des, dtype=float), self.position.shape)
-        target = np.where(np.isfinite(angle_des) & bool(enabled),
-                          self._to_steps(angle_des), self.safe_steps)
-        move = np.clip(target - self.position, -self.steps_per_sample, self.steps_per_sample)
+        """Move towards ``angle_des`` (the safe angle if not enabled or not finite); return [rad]."""
+        xp = self.xp
+        target = xp.where(xp.isfinite(angle_des) & enabled, self.to_steps(angle_des), self.safe_steps)
+        move = xp.clip(target - self.position, -self.steps_per_sample, self.steps_per_sample)
         self.position = self.position + move
         return self.angle
+
+
+#: States of the actuator supervisor.
+DISABLED, ARMED, ENABLED, TRIPPED = "disabled", "armed", "enabled", "tripped"
+
+
+class ActuatorSupervisor:
+    """Enable, trip latch and re-arm of the throttle actuator (the plate's owner).
+
+    ``arm()`` asks for the next valid sample to enable the actuator;
+    ``disarm()`` disables it (plate to the safe angle); ``trip(reason)``
+    latches a fault that only ``arm()`` (an explicit re-arm) clears.  Each
+    sample, :meth:`sample` says whether the actuator tracks the controller
+    (True) or drives the plate to the safe angle (False), and whether this
+    sample enabled it (the stepper then starts from the measured plate).
+    """
+
+    def __init__(self):
+        self.state = DISABLED
+        self.reason = "not armed"
+        self.trips = 0
+
+    @property
+    def enabled(self) -> bool:
+        """The actuator tracks the controller's demand."""
+        return self.state == ENABLED
+
+    def arm(self) -> str:
+        """Enable on the next valid sample; clears a latched trip (logged by the caller)."""
+        previous = self.reason if self.state == TRIPPED else None
+        self.state = ARMED
+        self.reason = "armed: enables on the next valid sample"
+        return previous
+
+    def disarm(self, reason="disabled"):
+        """Disable: the plate goes to the safe angle."""
+        if self.state != TRIPPED:
+            self.state = DISABLED
+            self.reason = reason
+
+    def trip(self, reason: str) -> bool:
+        """Latch a fault (the first reason stays); True if this call tripped it."""
+        if self.state == TRIPPED:
+            return False
+        was_tracking = self.state in (ENABLED, ARMED)
+        self.state = TRIPPED
+        self.reason = reason
+        self.trips += was_tracking
+        return True
+
+    def sample(self, valid: bool) -> tuple[bool, bool]:
+        """(tracking, just_enabled) for a sample whose inputs are ``valid``."""
+        if not valid:
+            if self.state in (ENABLED, ARMED):
+                self.trip("non-finite or out-of-range input")
+            return False, False
+        if self.state == ARMED:
+            self.state = ENABLED
+            self.reason = "enabled"
+            return True, True
+        return self.state == ENABLED, False
+
+
+class ThrottleDriver:
+    """The throttle body's end of ``throttle/command``: which command the plate follows.
+
+    Parameters
+    ----------
+    closed : float, rad; the closed stop (the return spring's position)
+    plate_range : (float, float), rad; commands outside are invalid
+    max_move : float, rad; largest move of the stepper in one period
+    period_ns : int; the sample period
+    timeout_ns : int; no valid command for this long: the plate springs closed
+    future_ns : int; how far ahead of the driver's clock a stamp may be
+    rate_tolerance : float; a command may differ from the last one taken by
+        ``rate_tolerance * max_move`` per period between their stamps
+    """
+
+    def __init__(self, *, closed, plate_range, max_move, period_ns, timeout_ns, future_ns,
+                 rate_tolerance=1.5):
+        self.closed = float(closed)
+        self.plate_range = (float(plate_range[0]), float(plate_range[1]))
+        self.max_move = float(max_move) * float(rate_tolerance)
+        self.period_ns = int(period_ns)
+        self.timeout_ns = int(timeout_ns)
+        self.future_ns = int(future_ns)
+        self.last_stamp: int | None = None
+        self.last_value: float | None = None
+        self.last_valid_ns: int | None = None
+        self.applied = float(closed)
+        self.pending: float | None = None
+        self.rejected: dict = {}
+        self.accepted = 0
+        self.limp_home = False
+        self.latched: str | None = None
+
+    def start(self, plate: float, now_ns: int):
+        """Begin at the plate's present angle; the timeout runs from ``now_ns``."""
+        self.applied = float(plate)
+        self.last_value = float(plate)
+        self.last_valid_ns = now_ns
+
+    def _reject(self, why: str) -> str:
+        self.rejected[why] = self.rejected.get(why, 0) + 1
+        return why
+
+    def offer(self, stamp_ns: int, value: float, now_ns: int) -> str | None:
+        """Take a command, or say why not (the reason is counted)."""
+        if not math.isfinite(value):
+            return self._reject("not finite")
+        if stamp_ns > now_ns + self.future_ns:
+            return self._reject("stamp in the future")
+        if stamp_ns < now_ns - self.timeout_ns:
+            return self._reject("stamp too old")
+        if self.last_stamp is not None and stamp_ns <= self.last_stamp:
+            return self._reject("stamp not newer than the last command")
+        lo, hi = self.plate_range
+        if not lo - 1e-9 <= value <= hi + 1e-9:
+            return self._reject("outside the plate stops")
+        if self.last_value is not None:
+            periods = 1.0 if self.last_stamp is None else \
+                max(1.0, (stamp_ns - self.last_stamp) / self.period_ns)
+            if abs(value - self.last_value) > self.max_move * periods + 1e-9:
+                return self._reject("faster than the stepper can move")
+        self.last_stamp = stamp_ns
+        self.last_value = float(value)
+        self.pending = float(value)
+        self.last_valid_ns = now_ns
+        self.accepted += 1
+        return None
+
+    def latch(self, reason: str):
+        """Spring the plate closed until :meth:`clear` (e.g. a second command publisher)."""
+        if self.latched is None:
+            self.latched = reason
+
+    def clear(self):
+        """Clear a latched limp-home (an explicit re-activation)."""
+        self.latched = None
+
+    def tick(self, now_ns: int) -> float:
+        """The command the plate follows over the next period."""
+        silent = self.last_valid_ns is None or now_ns - self.last_valid_ns > self.timeout_ns
+        self.limp_home = silent or self.latched is not None
+        if self.limp_home:
+            self.pending = None
+            self.applied = self.closed
+        elif self.pending is not None:
+            self.applied = self.pending
+            self.pending = None
+        return self.applied

@@ -33,19 +33,19 @@ own saturation (a desired torque beyond the map) is no reason to hold: a low
 """
 from __future__ import annotations
 
-import numpy as np
-
+from . import ops
 from .sensors import filter_coefficient
 
 LAWS = ("off", "original", "modified")
 
 
 class _Estimate:
-    def __init__(self, *, law, gain, nominal, min_ratio, max_ratio, sample_period, n=1):
+    def __init__(self, *, law, gain, nominal, min_ratio, max_ratio, sample_period, n=None):
+        self.xp = ops.backend(n)
         self.nominal = float(nominal)
-        self.configure(law=law, gain=gain, min_ratio=min_ratio, max_ratio=max_ratio)
         self.h = float(sample_period)
-        self.value = np.full(n, self.nominal)
+        self.value = self.xp.full(self.nominal)
+        self.configure(law=law, gain=gain, min_ratio=min_ratio, max_ratio=max_ratio)
 
     def configure(self, *, law, gain, min_ratio, max_ratio):
         """Set law, gain and bounds (live); the estimate is projected onto the new bounds."""
@@ -56,66 +56,77 @@ class _Estimate:
         self.law = law
         self.gain = float(gain)
         self.bounds = (min_ratio * self.nominal, max_ratio * self.nominal)
-        if hasattr(self, "value"):
-            self.value = np.clip(self.value, *self.bounds)
+        self.value = self.xp.clip(self.value, *self.bounds)
 
     def reset(self, value=None):
-        self.value = np.full(self.value.shape, self.nominal if value is None else value, dtype=float)
+        """Back to the nominal value (or ``value``)."""
+        self.value = self.xp.full(self.nominal if value is None else value)
 
-    def _integrate(self, rate, hold=False):
+    def _integrate(self, rate, hold):
+        xp = self.xp
         # an overflowing rate (inf/NaN from extreme inputs) counts as non-finite: no update
-        rate = np.where(np.isfinite(rate) & ~np.asarray(hold, dtype=bool), rate, 0.0)
-        self.value = np.clip(self.value + self.h * rate, *self.bounds)
+        step = xp.where(xp.isfinite(rate) & xp.logical_not(hold), self.h * rate, 0.0)
+        self.value = xp.clip(self.value + step, *self.bounds)
         return self.value
+
+
+def _finite(xp, *values):
+    return xp.all_finite(*values)
 
 
 class CtAdaptation(_Estimate):
     """Estimate of the torque constant ``C_t`` [1]: eq (32) or eq (39)."""
 
     def __init__(self, *, law="modified", gain=5e-4, nominal=1.0, min_ratio=0.3, max_ratio=2.0,
-                 sample_period=0.012, inertia=0.35, load_torque=67.7, n=1):
+                 sample_period=0.012, inertia=0.35, load_torque=67.7, n=None):
         super().__init__(law=law, gain=gain, nominal=nominal, min_ratio=min_ratio,
                          max_ratio=max_ratio, sample_period=sample_period, n=n)
-        self.load_accel = float(load_torque) / float(inertia)
+        self.set_model(inertia=inertia, load_torque=load_torque)
+
+    def set_model(self, *, inertia, load_torque):
+        """The controller's ``J_e`` [kg m^2] and ``T_L`` [N m] (the regressors' scale)."""
         self.inertia = float(inertia)
+        self.load_accel = float(load_torque) / self.inertia
 
     def update(self, s1, torque_des, hold=False):
         """Advance one sample with ``S1`` [rad/s] and ``T_net_des`` [N m]; return ``Ct_hat``."""
         if self.law == "off":
             return self.value
-        if self.law == "original":
-            regressor = np.asarray(torque_des, dtype=float) / self.inertia
-        else:
-            regressor = self.load_accel
-        with np.errstate(over="ignore", invalid="ignore"):
-            rate = self.gain * np.asarray(s1, dtype=float) * regressor / self.value
-        return self._integrate(rate, hold)
+        xp = self.xp
+        regressor = torque_des / self.inertia if self.law == "original" else self.load_accel
+        ok = _finite(xp, s1, regressor)
+        s1 = xp.where(ok, s1, 0.0)
+        regressor = xp.where(ok, regressor, 0.0)
+        return self._integrate(self.gain * s1 * regressor / self.value, hold)
 
 
 class MaxAdaptation(_Estimate):
     """Estimate of the throttle's ``MAX`` [kg/s]: eq (38) or eq (41)."""
 
     def __init__(self, *, law="modified", gain=2500.0, nominal=0.18, min_ratio=0.3, max_ratio=2.0,
-                 sample_period=0.012, average_time_constant=1.0, initial_flow=0.045, n=1):
+                 sample_period=0.012, average_time_constant=1.0, initial_flow=0.045, n=None):
         super().__init__(law=law, gain=gain, nominal=nominal, min_ratio=min_ratio,
                          max_ratio=max_ratio, sample_period=sample_period, n=n)
         self._avg_a = filter_coefficient(average_time_constant, sample_period)
         self.initial_flow = float(initial_flow)
-        self.mean_flow = np.full(n, self.initial_flow)
+        self.mean_flow = self.xp.full(self.initial_flow)
 
     def reset(self, value=None):
+        """Back to the nominal value and the initial mean flow."""
         super().reset(value)
-        self.mean_flow = np.full(self.value.shape, self.initial_flow)
+        self.mean_flow = self.xp.full(self.initial_flow)
 
     def update(self, s2, flow_in_des, hold=False):
         """Advance one sample with ``S2`` [kg] and ``mdot_ai_des`` [kg/s]; return ``MAX_hat``."""
-        flow = np.asarray(flow_in_des, dtype=float)
-        flow_ok = np.isfinite(flow)
-        self.mean_flow = np.where(flow_ok, self._avg_a * self.mean_flow + (1 - self._avg_a) * flow,
+        xp = self.xp
+        flow_ok = _finite(xp, flow_in_des) & (xp.abs(flow_in_des) < 10.0)
+        self.mean_flow = xp.where(flow_ok, self._avg_a * self.mean_flow
+                                  + (1 - self._avg_a) * xp.where(flow_ok, flow_in_des, 0.0),
                                   self.mean_flow)
         if self.law == "off":
             return self.value
-        regressor = flow if self.law == "original" else self.mean_flow
-        with np.errstate(over="ignore", invalid="ignore"):
-            rate = self.gain * np.asarray(s2, dtype=float) * regressor / self.value
-        return self._integrate(rate, hold)
+        regressor = flow_in_des if self.law == "original" else self.mean_flow
+        ok = _finite(xp, s2, regressor) & flow_ok
+        s2 = xp.where(ok, s2, 0.0)
+        regressor = xp.where(ok, regressor, 0.0)
+        return self._integrate(self.gain * s2 * regressor / self.value, hold)

@@ -1,22 +1,27 @@
-"""PI speed controller with anti-windup: the baseline a user would pick instead.
+"""PI speed controller with feedforward and anti-windup: the baseline a practitioner would build.
 
-``alpha = alpha_ff(w_des) + Kp*e + Ki*integral(e)``, ``e = w_des - w_f``, on the
-same filtered speed and through the same stepper as the sliding controller.
-``alpha_ff`` is optional: the static-map feedforward, the plate angle whose
+``alpha = alpha_ff + Kp*e + Ki*integral(e)``, ``e = w_des_f - w_f``, on the same
+filtered speed (and the reference through the same filter, as the sliding
+controller compares them) and through the same stepper as the sliding
+controller.
+
+``alpha_ff`` (optional) is the static-map feedforward: the plate angle whose
 steady-state torque is ``T_L + J_e*wdot_des`` at ``w_des`` (eqs 1, 3 with the
-manifold in equilibrium): the nominal load plus the reference's inertia
-torque, through the engine's static maps, with no delay compensation.  Anti-windup by conditional integration: the integrator stops
-while the output is saturated and the error would drive it further.
+manifold in equilibrium), the nominal load plus the reference's inertia
+torque.  Read ``advance`` seconds ahead in the reference's preview, it arrives
+when the engine's delay lets it act, as the sliding controller's time advance
+does; without the advance it arrives late, out of phase at 2-3 Hz.
+Anti-windup by conditional integration: the integrator stops while the output
+is saturated and the error would drive it further.
 
-Gains are tuned by ``tools/tune_pi_baseline.py`` (a grid search on the
-experiment scenarios, minimising the worst RMS error over 1-3 Hz), see the
-docs; the result is in ``config/defaults.yaml``.
+Gains come from ``tools/tune_pi_baseline.py`` (a grid search on the same
+scenarios as the sliding controller).  Works on both backends.
 """
 from __future__ import annotations
 
-import numpy as np
-
+from . import ops
 from .maps import EngineMaps
+from .sensors import FirstOrderFilter
 
 
 class PISpeedController:
@@ -29,45 +34,69 @@ class PISpeedController:
     ki : float, rad per rad
     sample_period : float, s
     feedforward : bool
+    advance : float, s; how far ahead the feedforward reads the reference
     load_torque, max_flow, temperature, inertia : nominal model for the feedforward
         [N m, kg/s, K, kg m^2]
+    filter_time_constant : float, s; the reference is filtered like the speed
     angle_range : (float, float), rad
-    n : int
+    n : None (one engine) or number of draws
     """
 
-    def __init__(self, maps: EngineMaps, *, kp=0.002, ki=0.02, sample_period=0.012,
-                 feedforward=True, load_torque=67.7, max_flow=0.18, temperature=300.0,
-                 inertia=0.35, angle_range=(0.0162, 1.3886), n=1):
-        self.maps = maps
-        self.kp, self.ki = float(kp), float(ki)
+    def __init__(self, maps: EngineMaps, *, kp=0.002, ki=0.002, sample_period=0.012,
+                 feedforward=True, advance=0.0, load_torque=67.7, max_flow=0.18,
+                 temperature=300.0, inertia=0.35, filter_time_constant=0.02,
+                 angle_range=(0.0162, 1.3886), n=None):
+        self.xp = ops.backend(n)
+        self.m = maps.on(self.xp)
         self.h = float(sample_period)
-        self.feedforward = bool(feedforward)
         self.load_torque, self.max_flow, self.temperature = load_torque, max_flow, temperature
         self.inertia = float(inertia)
         self.angle_range = tuple(float(a) for a in angle_range)
-        self.integral = np.zeros(n)
+        self._ref_filter = FirstOrderFilter(filter_time_constant, sample_period)
+        self.integral = self.xp.full(0.0)
+        self.configure(kp=kp, ki=ki, feedforward=feedforward, advance=advance)
 
-    def reset(self, plate=None, speed=None, accel=0.0):
-        """Bumpless start: preload the integrator so the output equals ``plate`` at ``speed``."""
-        self.integral = np.zeros_like(self.integral)
-        if plate is not None:
-            ff = self._feedforward(speed, accel) if (self.feedforward and speed is not None) else 0.0
-            ki = np.broadcast_to(self.ki, self.integral.shape)
-            self.integral = np.where(ki > 0.0, (np.asarray(plate) - ff) / np.where(ki > 0, ki, 1.0),
-                                     0.0)
+    def configure(self, *, kp, ki, feedforward, advance):
+        """Set gains and feedforward (live); the integrator carries on."""
+        self.kp, self.ki = kp, ki
+        self.feedforward = bool(feedforward)
+        self.advance = float(advance)
 
-    def _feedforward(self, speed_des, accel_des):
-        torque = self.load_torque + self.inertia * np.asarray(accel_des, dtype=float)
-        return self.maps.steady_state(speed_des, torque, self.max_flow, self.temperature)[1]
+    def _ahead(self, speed_des, accel_des, preview):
+        if preview is None or self.advance <= 0.0:
+            return speed_des, accel_des
+        speeds, accels = preview
+        return self.xp.interp(self.advance, speeds), self.xp.interp(self.advance, accels)
 
-    def update(self, speed, speed_des, accel_des=0.0) -> dict:
-        """One sample: filtered speed, reference [rad/s] and its derivative -> plate angle [rad]."""
-        error = np.asarray(speed_des, dtype=float) - np.asarray(speed, dtype=float)
-        ff = self._feedforward(speed_des, accel_des) if self.feedforward else np.zeros_like(error)
+    def _feedforward(self, speed_des, accel_des, preview):
+        if not self.feedforward:
+            return 0.0
+        w, a = self._ahead(speed_des, accel_des, preview)
+        torque = self.load_torque + self.inertia * a
+        return self.m.steady_state(w, torque, self.max_flow, self.temperature)[1]
+
+    def reset(self, plate, speed_des, accel_des=0.0, preview=None):
+        """Bumpless start: preload the integrator so the output equals ``plate``."""
+        self._ref_filter.reset()
+        xp = self.xp
+        ff = self._feedforward(speed_des, accel_des, preview)
+        positive = self.ki > 0.0
+        self.integral = xp.full(0.0) + xp.where(positive, (plate - ff) / xp.where(positive, self.ki, 1.0),
+                                                0.0)
+
+    def update(self, speed, speed_des, accel_des=0.0, preview=None) -> dict:
+        """One sample: filtered speed and the reference [rad/s, rad/s^2] -> plate angle [rad].
+
+        ``preview`` is (speeds, accelerations) as :class:`~throttle_core.ops.Table1D`
+        against the offset from now [s], or None.
+        """
+        xp = self.xp
+        error = self._ref_filter.update(speed_des) - speed
+        ff = self._feedforward(speed_des, accel_des, preview)
         candidate = self.integral + self.h * error
         raw = ff + self.kp * error + self.ki * candidate
         lo, hi = self.angle_range
         winding = ((raw > hi) & (error > 0)) | ((raw < lo) & (error < 0))
-        self.integral = np.where(winding, self.integral, candidate)
-        plate = np.clip(ff + self.kp * error + self.ki * self.integral, lo, hi)
-        return {"error": error, "feedforward": ff, "plate_des": plate}
+        self.integral = xp.where(winding, self.integral, candidate)
+        plate = xp.clip(ff + self.kp * error + self.ki * self.integral, lo, hi)
+        return {"error_rad_s": error, "feedforward_rad": ff + 0.0 * error, "plate_des_rad": plate}

@@ -1,47 +1,52 @@
-"""ROS-format parameter files, read without ROS, and the objects they configure.
+"""ROS-format parameter files, read without ROS: checking them, and scenarios built on them.
 
 The graph's nodes get their parameters from YAML files in the ROS format
-(``/**/node_name: {ros__parameters: {...}}``, with ``/**`` for every node)
-through ``--params-file``; the offline simulator reads the same files here,
-so a scenario means the same run in both.  Node keys are written ``/**/name``
+(``/**/node_name: {ros__parameters: {...}}``, ``/**`` for every node) through
+``--params-file``; the offline simulator reads the same files here, so a
+scenario means the same run in both.  Node keys are written ``/**/name``
 because ROS matches a key against the node's fully qualified name: a bare
-``name`` would not reach a node started under a namespace.  Later files override earlier ones (as
-repeated ``--params-file`` arguments do).  Nested mappings are flattened to
-dotted names, as ROS does.
+``name`` would not reach a node started under a namespace.  Later files
+override earlier ones (as repeated ``--params-file`` arguments do).  Nested
+mappings are flattened to dotted names, as ROS does.
 
-The ``build_*`` functions turn one node's validated parameters into the core
-object(s) it wraps; the nodes and the simulator both call them.
+:func:`check_param_files` is the one check of a set of files, used by the
+runner and the offline loader (``strict``: every section must be one of ours)
+and by every node at start, however it was started (``ros2 run``, ``ros2
+launch``, the runner): a section, key or value it cannot use stops it with one
+line naming the key.  A node sharing a vehicle-wide file with other packages'
+nodes ignores their sections, unless a name is so close to one of ours that it
+is surely a misspelling.
+
+The configuration folder (``defaults.yaml``, ``scenarios/``,
+``engine_maps/``) is installed to ``share/throttle_core/config``.
 """
 from __future__ import annotations
 
+import difflib
 import math
 import os
+from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
 import yaml
 
-from . import reference as ref
-from .actuator import StepperThrottle
-from .adaptation import CtAdaptation, MaxAdaptation
-from .baseline import PISpeedController
 from .maps import EngineMaps
 from .parameters import ParameterError
-from .plant import EnginePlant, LoadProfile
-from .schemas import SCHEMAS
-from .sensors import FirstOrderFilter
-from .surfaces import ManifoldMassSurface, SpeedSurface
-from .units import deg_to_rad, rpm_to_rad_s
+from .registry import SCHEMAS
 
-#: Environment variable naming the folder of the packaged configuration.
+#: Environment variable naming the folder of the configuration.
 CONFIG_ENV = "THROTTLE_CONFIG_DIR"
+#: Parameters every rclpy node declares itself (allowed in every section).
+ROS_PARAMETERS = ("use_sim_time", "start_type_description_service")
+#: Prefixes of parameters rclpy declares for QoS overrides.
+ROS_PREFIXES = ("qos_overrides.",)
 
 
 def config_dir() -> Path:
     """Folder holding ``defaults.yaml``, ``scenarios/`` and ``engine_maps/``.
 
     ``$THROTTLE_CONFIG_DIR`` if set; otherwise the workspace's ``config/``
-    (source checkout), otherwise the installed ``share/throttle_bringup/config``.
+    (a source checkout), otherwise the installed ``share/throttle_core/config``.
     """
     env = os.environ.get(CONFIG_ENV)
     if env:
@@ -52,12 +57,13 @@ def config_dir() -> Path:
             return parent / "config"
     try:
         from ament_index_python.packages import get_package_share_directory
-        return Path(get_package_share_directory("throttle_bringup")) / "config"
-    except Exception:  # noqa: BLE001 - no ament index: not installed
+    except ImportError:
         raise FileNotFoundError("no throttle configuration found; set THROTTLE_CONFIG_DIR") from None
+    return Path(get_package_share_directory("throttle_core")) / "config"
 
 
 def default_maps_file() -> Path:
+    """The packaged 3.8 L V6 maps."""
     return config_dir() / "engine_maps" / "v6_3800.yaml"
 
 
@@ -69,6 +75,11 @@ def resolve_path(name: str) -> Path:
     return path if path.is_absolute() else config_dir() / path
 
 
+def load_maps(params: dict) -> EngineMaps:
+    """The engine maps a node's ``maps_file`` names (validated)."""
+    return EngineMaps.from_file(resolve_path(params["maps_file"]))
+
+
 def _flatten(prefix, mapping, out):
     for key, value in mapping.items():
         name = f"{prefix}.{key}" if prefix else str(key)
@@ -78,8 +89,14 @@ def _flatten(prefix, mapping, out):
             out[name] = value
 
 
+def section_node(key: str) -> str:
+    """The node a section key addresses: ``'/**'`` for every node, else its last name."""
+    key = str(key)
+    return "/**" if key in ("/**", "**") else key.rstrip("/").rsplit("/", 1)[-1]
+
+
 def read_param_files(*paths) -> dict:
-    """Merge ROS parameter files: ``{node_name: {dotted_name: value}}``, ``/**`` kept as is."""
+    """Merge ROS parameter files: ``{node_name or '/**': {dotted_name: value}}``."""
     merged: dict = {}
     for path in paths:
         path = Path(path)
@@ -87,25 +104,76 @@ def read_param_files(*paths) -> dict:
             data = yaml.safe_load(path.read_text())
         except OSError as exc:
             raise ParameterError(f"cannot read parameter file '{path}': {exc.strerror}") from None
-        except yaml.YAMLError as exc:
+        except (yaml.YAMLError, UnicodeDecodeError) as exc:
             raise ParameterError(f"parameter file '{path}' is not valid YAML: {exc}") from None
+        if data is None:
+            continue
         if not isinstance(data, dict):
             raise ParameterError(f"parameter file '{path}' must map node names to sections")
-        for node, section in data.items():
+        for key, section in data.items():
             if not isinstance(section, dict) or not isinstance(section.get("ros__parameters"), dict):
-                raise ParameterError(f"{path}: section '{node}' has no 'ros__parameters' mapping")
+                raise ParameterError(f"{path}: section '{key}' has no 'ros__parameters' mapping")
+            extra = sorted(set(section) - {"ros__parameters"})
+            if extra:
+                raise ParameterError(f"{path}: section '{key}' has '{extra[0]}' beside "
+                                     "'ros__parameters'")
             flat: dict = {}
             _flatten("", section["ros__parameters"], flat)
-            merged.setdefault(node if node == "/**" else str(node).rsplit("/", 1)[-1], {}).update(flat)
+            merged.setdefault(section_node(key), {}).update(flat)
     return merged
 
 
-def node_params(files: dict, node: str) -> dict:
+def _close(name: str, known) -> str | None:
+    match = difflib.get_close_matches(name, list(known), n=1, cutoff=0.8)
+    return match[0] if match else None
+
+
+def _ros_key(name: str) -> bool:
+    return name in ROS_PARAMETERS or name.startswith(ROS_PREFIXES)
+
+
+def check_param_files(raw: dict, nodes=None, strict: bool = False) -> None:
+    """Check merged parameter files for the nodes ``nodes`` (all of ours if None).
+
+    Unknown sections, unknown keys (in a node's own section, or in ``/**``
+    where no node of ours declares them) and invalid values raise
+    :class:`ParameterError` naming the first.  Not ``strict`` (a node at start),
+    sections and ``/**`` keys that belong to other packages are ignored unless
+    a name is a near miss of one of ours.
+    """
+    nodes = list(SCHEMAS) if nodes is None else list(nodes)
+    all_params = {p.name for schema in SCHEMAS.values() for p in schema.params}
+    for section, values in raw.items():
+        if section == "/**":
+            for key in values:
+                if key in all_params or _ros_key(key):
+                    continue
+                near = _close(key, all_params)
+                if strict or near:
+                    hint = f" (did you mean '{near}'?)" if near else ""
+                    raise ParameterError(f"/**: unknown parameter '{key}'{hint}")
+            continue
+        if section not in SCHEMAS:
+            near = _close(section, SCHEMAS)
+            if strict or near:
+                hint = f" (did you mean '{near}'?)" if near else ""
+                raise ParameterError(f"unknown node section '{section}'{hint}")
+    for node in nodes:
+        node_values(raw, node)
+
+
+def node_values(raw: dict, node: str) -> dict:
     """Validated parameters of ``node``: defaults, then ``/**`` (where declared), then its section."""
     schema = SCHEMAS[node]
     names = {p.name for p in schema.params}
-    values = {k: v for k, v in files.get("/**", {}).items() if k in names}
-    values.update(files.get(node, {}))
+    values = {k: v for k, v in raw.get("/**", {}).items() if k in names}
+    own = {k: v for k, v in raw.get(node, {}).items() if not _ros_key(k)}
+    for key in own:
+        if key not in names:
+            near = _close(key, names)
+            hint = f" (did you mean '{near}'?)" if near else ""
+            raise ParameterError(f"{node}: unknown parameter '{key}'{hint}")
+    values.update(own)
     return schema.validate(values)
 
 
@@ -115,108 +183,80 @@ def scenario_files(scenario) -> list:
     if not path.is_file():
         candidate = config_dir() / "scenarios" / (path.name if path.suffix else f"{path.name}.yaml")
         if not candidate.is_file():
-            raise FileNotFoundError(f"no scenario '{scenario}' (looked in {candidate.parent.name}/)")
+            raise FileNotFoundError(f"no scenario '{scenario}' (looked in {candidate.parent}/)")
         path = candidate
     return [config_dir() / "defaults.yaml", path]
 
 
-# ----------------------------------------------------------------- builders
-def load_maps(params) -> EngineMaps:
-    return EngineMaps.from_file(resolve_path(params["maps_file"]))
+@dataclass
+class Scenario:
+    """A fully defined run: every section's validated parameters, plus its name and files."""
+
+    name: str
+    params: dict
+    files: list = field(default_factory=list)
+    use_sim_time: bool = True
+
+    @property
+    def duration(self) -> float:
+        """Simulated run length [s]."""
+        return self.params["engine_plant"]["duration_s"]
+
+    @property
+    def sample_period(self) -> float:
+        """The control period [s]."""
+        return self.params["engine_plant"]["sample_period_s"]
+
+    @property
+    def settle_time(self) -> float:
+        """Metrics ignore the run before this [s]."""
+        return self.params["analysis"]["settle_time_s"]
+
+    @property
+    def controller(self) -> str:
+        """The controller of the run ('sliding' or 'pi')."""
+        return self.params["analysis"]["controller"]
 
 
-def build_plant(p, maps, n=1, overrides=None) -> EnginePlant:
-    """The plant of ``engine_plant`` parameters; ``overrides`` replaces truth values per draw."""
-    o = overrides or {}
-    load = LoadProfile(torque=o.get("load", p["load.torque_nm"]),
-                       step_times=tuple(p["load.step_times_s"]),
-                       step_torques=tuple(p["load.step_torques_nm"]),
-                       speed_coefficient=p["load.speed_coefficient_nm_s_rad"],
-                       speed_ref=rpm_to_rad_s(p["load.speed_ref_rpm"]))
-    return EnginePlant(maps, ct=o.get("ct", p["plant.ct"]), max_flow=o.get("max_flow", p["plant.max_kg_s"]),
-                       inertia=o.get("inertia", p["plant.inertia_kg_m2"]),
-                       fuel_delay=o.get("fuel_delay", p["plant.fuel_delay_s"]),
-                       delay_cycles=o.get("delay_cycles", p["plant.delay_cycles"]),
-                       temperature=p["plant.temperature_k"], load=load,
-                       sample_period=p["sample_period_s"], substeps=p["substeps"],
-                       plate_rate=deg_to_rad(p["plant.plate_rate_deg_s"]), n=n)
+def check_cross_node(params: dict) -> None:
+    """Rules between nodes: the reference's preview must cover the speed surface's advance.
+
+    The advance ``fuel_delay + cycles*4*pi/w + extra`` is longest at the lowest
+    reference speed the surface follows; beyond the preview the surface would
+    fall back to eq (22).
+    """
+    sp, ref = params["speed_surface"], params["speed_reference"]
+    if sp["time_advance.mode"] != "preview":
+        return
+    w_min = max(sp["reference.min_speed_rpm"], 1.0) * math.pi / 30.0
+    advance = (sp["time_advance.fuel_delay_s"] + sp["time_advance.delay_cycles"] * 4.0 * math.pi
+               / w_min + sp["time_advance.extra_s"])
+    if ref["preview_horizon_s"] + 1e-9 < min(advance, 0.3 + sp["time_advance.extra_s"]):
+        raise ParameterError(
+            f"speed_reference: preview_horizon_s {ref['preview_horizon_s']} does not cover the speed "
+            f"surface's advance of {advance:.3f} s at reference.min_speed_rpm "
+            f"{sp['reference.min_speed_rpm']:g}")
 
 
-def noise_sigmas(p, overrides=None) -> dict:
-    o = overrides or {}
-    return {"speed": o.get("noise_speed", rpm_to_rad_s(p["noise.speed_rpm"])),
-            "pressure": p["noise.pressure_pa"], "temperature": p["noise.temperature_k"],
-            "flow_in": p["noise.flow_kg_s"]}
+def load_scenario(scenario, *extra_files, overrides: dict | None = None,
+                  check_maps: bool = True) -> Scenario:
+    """Read ``defaults.yaml`` + the scenario (+ extra files) strictly; validate every section.
 
+    ``overrides`` is ``{section: {name: value}}`` applied last (as a
+    command-line parameter would be).  The maps files the nodes name are
+    loaded and validated too, so a broken map stops a run before any process
+    starts.
+    """
+    files = scenario_files(scenario) + [Path(f) for f in extra_files]
+    raw = read_param_files(*files)
+    for node, values in (overrides or {}).items():
+        raw.setdefault(node, {}).update(values)
+    check_param_files(raw, strict=True)
+    params = {node: node_values(raw, node) for node in SCHEMAS}
+    check_cross_node(params)
+    if check_maps:
+        for name in {p["maps_file"] for p in params.values() if "maps_file" in p}:
+            EngineMaps.from_file(resolve_path(name))
+    sim_time = raw.get("/**", {}).get("use_sim_time", True)
+    return Scenario(Path(files[1]).stem, params, [str(f) for f in files], bool(sim_time))
 
-def build_reference(p) -> ref.Reference:
-    profile = p["profile"]
-    if profile == "sine":
-        return ref.Sine(rpm_to_rad_s(p["mean_rpm"]), rpm_to_rad_s(p["amplitude_rpm"]),
-                        p["frequency_hz"], p["ramp_in_s"])
-    if profile == "step":
-        return ref.SmoothStep(rpm_to_rad_s(p["step.initial_rpm"]), rpm_to_rad_s(p["step.final_rpm"]),
-                              p["step.time_s"], p["step.duration_s"])
-    if profile == "table":
-        try:
-            return ref.Table(p["table.times_s"], rpm_to_rad_s(np.asarray(p["table.speeds_rpm"])))
-        except ValueError as exc:
-            raise ParameterError(f"speed_reference: {exc}") from None
-    return ref.Constant(rpm_to_rad_s(p["mean_rpm"]))
-
-
-def preview_offsets(p) -> np.ndarray:
-    """Offsets [s] of the published preview: every sample period up to the horizon."""
-    h = p["sample_period_s"]
-    count = int(math.floor(p["preview_horizon_s"] / h + 1e-9)) + 1
-    return np.arange(count) * h
-
-
-def build_speed_filter(p) -> FirstOrderFilter:
-    return FirstOrderFilter(p["speed_filter_time_constant_s"], p["sample_period_s"])
-
-
-def build_speed_surface(p, maps) -> SpeedSurface:
-    return SpeedSurface(maps, lambda1=p["lambda1"], inertia=p["model.inertia_kg_m2"],
-                        load_torque=p["model.load_torque_nm"], sample_period=p["sample_period_s"],
-                        advance=p["time_advance.mode"], fuel_delay=p["time_advance.fuel_delay_s"],
-                        delay_cycles=p["time_advance.delay_cycles"],
-                        extra_advance=p["time_advance.extra_s"],
-                        filter_time_constant=p["speed_filter_time_constant_s"],
-                        filter_reference=p["filter_reference"])
-
-
-def build_manifold_surface(p, maps) -> ManifoldMassSurface:
-    return ManifoldMassSurface(maps, lambda2=p["lambda2"],
-                               filter_time_constant=p["mass_filter_time_constant_s"],
-                               sample_period=p["sample_period_s"], form=p["form"],
-                               pri_floor=p["pri_floor"])
-
-
-def build_stepper(p, n=1) -> StepperThrottle:
-    return StepperThrottle(step=deg_to_rad(p["stepper.step_deg"]),
-                           max_rate=deg_to_rad(p["stepper.max_rate_deg_s"]),
-                           sample_period=p["sample_period_s"],
-                           angle_range=(deg_to_rad(p["stepper.min_deg"]), deg_to_rad(p["stepper.max_deg"])),
-                           safe_angle=deg_to_rad(p["safe_angle_deg"]), n=n)
-
-
-def build_adaptation(p, n=1):
-    ct = CtAdaptation(law=p["ct.law"], gain=p["ct.gain"], nominal=p["model.ct"],
-                      min_ratio=p["ct.min_ratio"], max_ratio=p["ct.max_ratio"],
-                      sample_period=p["sample_period_s"], inertia=p["model.inertia_kg_m2"],
-                      load_torque=p["model.load_torque_nm"], n=n)
-    mx = MaxAdaptation(law=p["max.law"], gain=p["max.gain"], nominal=p["model.max_kg_s"],
-                       min_ratio=p["max.min_ratio"], max_ratio=p["max.max_ratio"],
-                       sample_period=p["sample_period_s"],
-                       average_time_constant=p["max.average_time_constant_s"], n=n)
-    return ct, mx
-
-
-def build_pi(p, maps, angle_range, n=1) -> PISpeedController:
-    # deg per rpm -> rad per rad/s: (pi/180) / (pi/30) = 1/6
-    return PISpeedController(maps, kp=p["kp_deg_per_rpm"] / 6.0, ki=p["ki_deg_per_rpm_s"] / 6.0,
-                             sample_period=p["sample_period_s"], feedforward=p["feedforward"],
-                             load_torque=p["model.load_torque_nm"], max_flow=p["model.max_kg_s"],
-                             temperature=p["temperature_k"], inertia=p["model.inertia_kg_m2"],
-                             angle_range=angle_range, n=n)

@@ -5,77 +5,121 @@ The paper treats the net torque ``T'_net(w, m_a)`` and the cylinder air flow
 ``PRI(Pm/Pa)`` as normalised throttle-flow curves.  :class:`EngineMaps` holds
 all four as tables (loaded from a YAML file made by
 ``tools/generate_engine_maps.py``), interpolates them linearly (bilinearly for
-the two-dimensional ones) and inverts them in closed form.
+the two-dimensional ones) and inverts them.
 
-The tables are validated at load: every value finite, grids strictly
-increasing, ``T'_net`` and ``mdot_ao`` strictly increasing in ``m_a`` on every
-speed row, ``TC`` strictly increasing and ``PRI`` strictly decreasing.  A
-convex combination of strictly increasing rows is strictly increasing, so the
+The tables are validated at load, and every problem found is reported, one
+line each: a file that is not text or not YAML, a missing or non-numeric
+entry, a value that is not finite, a grid that is not strictly increasing,
+``T'_net`` or ``mdot_ao`` not strictly increasing in ``m_a`` on some speed row,
+``TC`` not strictly increasing, ``PRI`` not strictly decreasing.  A convex
+combination of strictly increasing rows is strictly increasing, so the
 bilinear interpolant is invertible in ``m_a`` at every speed, which is what the
 controller's inversion (eq 10) needs.
 
-Every method accepts scalars or numpy arrays of one shape (one entry per
-Monte-Carlo draw) and returns arrays of that shape.  Outside a grid the tables
-are held at their edge values (no extrapolation).
+:meth:`EngineMaps.on` gives a :class:`MapsView` on one numerical backend
+(:mod:`throttle_core.ops`): Python floats for the node graph, numpy arrays of
+draws for batches.  Outside a grid the tables are held at their edge values
+(no extrapolation).
 """
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import yaml
 
+from . import ops
 from .units import R_AIR
+
+#: The constants a map file carries beside its tables.
+CONSTANTS = ("manifold_volume_m3", "ambient_pressure_pa", "displacement_m3")
 
 
 class MapError(ValueError):
-    """An engine map file that is missing, malformed or not invertible."""
+    """An engine map file that is missing, malformed or not invertible (one line per problem)."""
 
 
-def _grid(data, key, minimum_length=2):
+def _array(data, key, errors, ndim):
+    if key not in data:
+        errors.append(f"no '{key}'")
+        return None
     try:
         values = np.asarray(data[key], dtype=float)
-    except KeyError:
-        raise MapError(f"engine map has no '{key}'") from None
-    except (TypeError, ValueError) as exc:
-        raise MapError(f"engine map '{key}' is not numeric: {exc}") from None
-    if values.ndim != 1 or values.size < minimum_length:
-        raise MapError(f"engine map '{key}' must be a list of at least {minimum_length} numbers")
+    except (TypeError, ValueError):
+        errors.append(f"'{key}' is not numeric")
+        return None
+    if values.ndim != ndim:
+        errors.append(f"'{key}' must be a {'list' if ndim == 1 else 'table'} of numbers")
+        return None
     if not np.all(np.isfinite(values)):
-        raise MapError(f"engine map '{key}' has a value that is not finite")
+        errors.append(f"'{key}' has a value that is not finite")
+        return None
+    return values
+
+
+def _grid(data, key, errors):
+    values = _array(data, key, errors, 1)
+    if values is None:
+        return None
+    if values.size < 2:
+        errors.append(f"'{key}' needs at least 2 points")
+        return None
     if not np.all(np.diff(values) > 0.0):
-        raise MapError(f"engine map '{key}' must be strictly increasing")
+        errors.append(f"'{key}' must be strictly increasing")
+        return None
     return values
 
 
-def _table(data, key, shape):
-    try:
-        values = np.asarray(data[key], dtype=float)
-    except KeyError:
-        raise MapError(f"engine map has no '{key}'") from None
-    except (TypeError, ValueError) as exc:
-        raise MapError(f"engine map '{key}' is not a numeric table: {exc}") from None
-    if values.shape != shape:
-        raise MapError(f"engine map '{key}' has shape {values.shape}, the grids need {shape}")
-    if not np.all(np.isfinite(values)):
-        raise MapError(f"engine map '{key}' has a value that is not finite")
+def _table(data, key, shape, errors):
+    values = _array(data, key, errors, len(shape))
+    if values is not None and values.shape != shape:
+        errors.append(f"'{key}' has shape {values.shape}, the grids need {shape}")
+        return None
     return values
 
 
-def _cell(grid, x):
-    """Index of the grid cell holding x (clamped) and the fraction inside it."""
-    # minimum/maximum rather than np.clip: the same result, several times faster on
-    # the small arrays of a single run, where call overhead is the cost.
-    x = np.minimum(np.maximum(x, grid[0]), grid[-1])
-    i = np.minimum(np.searchsorted(grid, x, side="right") - 1, grid.size - 2)
-    lo = grid[i]
-    frac = (x - lo) / (grid[i + 1] - lo)
-    return i, frac
+def validate_map_data(data) -> tuple[list[str], dict]:
+    """Check the mapping of a map file; return (problems, parsed arrays)."""
+    if not isinstance(data, dict):
+        return ["the file must hold a mapping at its top level"], {}
+    errors: list[str] = []
+    out = {"speed": _grid(data, "speed_grid_rad_s", errors), "mass": _grid(data, "mass_grid_kg", errors),
+           "tc_angle": _grid(data, "tc_angle_rad", errors), "pri_ratio": _grid(data, "pri_ratio", errors)}
+    if out["speed"] is not None and out["mass"] is not None:
+        shape = (out["speed"].size, out["mass"].size)
+        for key, name in (("net_torque_nm", "torque"), ("cylinder_flow_kg_s", "flow")):
+            table = out[name] = _table(data, key, shape, errors)
+            if table is not None:
+                bad = np.nonzero(~np.all(np.diff(table, axis=1) > 0.0, axis=1))[0]
+                if bad.size:
+                    errors.append(f"'{key}' is not strictly increasing in air mass at speed "
+                                  f"{out['speed'][bad[0]]:.1f} rad/s: the controller could not invert it")
+    if out["tc_angle"] is not None:
+        tc = out["tc_value"] = _table(data, "tc_value", out["tc_angle"].shape, errors)
+        if tc is not None and not np.all(np.diff(tc) > 0.0):
+            errors.append("'tc_value' must be strictly increasing in throttle angle")
+        elif tc is not None and (tc[0] < 0.0 or tc[-1] > 1.0 + 1e-12):
+            errors.append("'tc_value' must lie in [0, 1]")
+    if out["pri_ratio"] is not None:
+        pri = out["pri_value"] = _table(data, "pri_value", out["pri_ratio"].shape, errors)
+        if pri is not None and not np.all(np.diff(pri) < 0.0):
+            errors.append("'pri_value' must be strictly decreasing in pressure ratio")
+    for key in CONSTANTS:
+        try:
+            value = float(data[key])
+        except KeyError:
+            errors.append(f"no '{key}'")
+            continue
+        except (TypeError, ValueError):
+            errors.append(f"'{key}' is not a number")
+            continue
+        if not (math.isfinite(value) and value > 0.0):
+            errors.append(f"'{key}' must be a positive number, got {value}")
+        out[key] = value
+    return errors, out
 
 
-@dataclass(frozen=True)
 class EngineMaps:
     """The engine's tables and constants, validated.
 
@@ -95,76 +139,69 @@ class EngineMaps:
     description : str
     """
 
-    speed_grid: np.ndarray
-    mass_grid: np.ndarray
-    net_torque: np.ndarray
-    cylinder_flow: np.ndarray
-    tc_angle: np.ndarray
-    tc_value: np.ndarray
-    pri_ratio: np.ndarray
-    pri_value: np.ndarray
-    manifold_volume: float
-    ambient_pressure: float
-    displacement: float
-    description: str = ""
+    def __init__(self, speed_grid, mass_grid, net_torque, cylinder_flow, tc_angle, tc_value,
+                 pri_ratio, pri_value, manifold_volume, ambient_pressure, displacement,
+                 description=""):
+        self.speed_grid = np.asarray(speed_grid, dtype=float)
+        self.mass_grid = np.asarray(mass_grid, dtype=float)
+        self.torque_table = ops.Table2D(speed_grid, mass_grid, net_torque)
+        self.flow_table = ops.Table2D(speed_grid, mass_grid, cylinder_flow)
+        self.tc_table = ops.Table1D(tc_angle, tc_value)
+        self.tc_inverse_table = ops.Table1D(tc_value, tc_angle)
+        self.pri_table = ops.Table1D(pri_ratio, pri_value)
+        self.manifold_volume = float(manifold_volume)
+        self.ambient_pressure = float(ambient_pressure)
+        self.displacement = float(displacement)
+        self.description = str(description)
+        self._views: dict = {}
+
+    @property
+    def tc_angle(self) -> np.ndarray:
+        """Plate angles of the ``TC`` table [rad]: its first and last are the plate stops."""
+        return self.tc_table.xs
 
     # ----------------------------------------------------------------- loading
     @classmethod
     def from_dict(cls, data) -> "EngineMaps":
         """Build and validate from the mapping stored in a map file."""
-        if not isinstance(data, dict):
-            raise MapError("engine map file must hold a mapping at its top level")
-        speed = _grid(data, "speed_grid_rad_s")
-        mass = _grid(data, "mass_grid_kg")
-        torque = _table(data, "net_torque_nm", (speed.size, mass.size))
-        flow = _table(data, "cylinder_flow_kg_s", (speed.size, mass.size))
-        for key, table in (("net_torque_nm", torque), ("cylinder_flow_kg_s", flow)):
-            bad = np.nonzero(~np.all(np.diff(table, axis=1) > 0.0, axis=1))[0]
-            if bad.size:
-                raise MapError(
-                    f"engine map '{key}' is not strictly increasing in air mass at speed "
-                    f"{speed[bad[0]]:.1f} rad/s: the controller could not invert it")
-        tc_angle = _grid(data, "tc_angle_rad")
-        tc_value = _table(data, "tc_value", tc_angle.shape)
-        if not np.all(np.diff(tc_value) > 0.0):
-            raise MapError("engine map 'tc_value' must be strictly increasing in throttle angle")
-        if tc_value[0] < 0.0 or tc_value[-1] > 1.0 + 1e-12:
-            raise MapError("engine map 'tc_value' must lie in [0, 1]")
-        pri_ratio = _grid(data, "pri_ratio")
-        pri_value = _table(data, "pri_value", pri_ratio.shape)
-        if not np.all(np.diff(pri_value) < 0.0):
-            raise MapError("engine map 'pri_value' must be strictly decreasing in pressure ratio")
-        constants = {}
-        for key in ("manifold_volume_m3", "ambient_pressure_pa", "displacement_m3"):
-            try:
-                value = float(data[key])
-            except KeyError:
-                raise MapError(f"engine map has no '{key}'") from None
-            except (TypeError, ValueError):
-                raise MapError(f"engine map '{key}' is not a number") from None
-            if not (math.isfinite(value) and value > 0.0):
-                raise MapError(f"engine map '{key}' must be a positive number, got {value}")
-            constants[key] = value
-        return cls(speed, mass, torque, flow, tc_angle, tc_value, pri_ratio, pri_value,
-                   constants["manifold_volume_m3"], constants["ambient_pressure_pa"],
-                   constants["displacement_m3"], str(data.get("description", "")))
+        errors, a = validate_map_data(data)
+        if errors:
+            raise MapError("\n".join(errors))
+        return cls(a["speed"], a["mass"], a["torque"], a["flow"], a["tc_angle"], a["tc_value"],
+                   a["pri_ratio"], a["pri_value"], a["manifold_volume_m3"], a["ambient_pressure_pa"],
+                   a["displacement_m3"], str(data.get("description", "")))
 
     @classmethod
     def from_file(cls, path) -> "EngineMaps":
-        """Load and validate a map file (YAML)."""
+        """Load and validate a map file (YAML); every problem is one line of the MapError."""
         path = Path(path)
         try:
-            text = path.read_text()
+            raw = path.read_bytes()
         except OSError as exc:
-            raise MapError(f"cannot read engine map '{path}': {exc.strerror}") from None
+            raise MapError(f"{path}: cannot read the engine map: {exc.strerror}") from None
+        try:
+            text = raw.decode("utf-8")
+        except UnicodeDecodeError:
+            raise MapError(f"{path}: not a text file (a YAML engine map was expected)") from None
+        if "\x00" in text:
+            raise MapError(f"{path}: not a text file (a YAML engine map was expected)")
         try:
             data = yaml.load(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
         except yaml.YAMLError as exc:
-            raise MapError(f"engine map '{path}' is not valid YAML: {exc}") from None
+            mark = getattr(exc, "problem_mark", None)
+            where = f" at line {mark.line + 1}" if mark is not None else ""
+            raise MapError(f"{path}: not valid YAML{where} (truncated or damaged?)") from None
         try:
             return cls.from_dict(data)
         except MapError as exc:
-            raise MapError(f"{path}: {exc}") from None
+            raise MapError("\n".join(f"{path}: {line}" for line in str(exc).splitlines())) from None
+
+    def on(self, xp) -> "MapsView":
+        """The maps evaluated on backend ``xp`` (see :mod:`throttle_core.ops`)."""
+        key = (xp.name, xp.n)
+        if key not in self._views:
+            self._views[key] = MapsView(self, xp)
+        return self._views[key]
 
     # ------------------------------------------------------------ gas law (2)
     def pressure(self, air_mass, temperature):
@@ -175,63 +212,46 @@ class EngineMaps:
         """Manifold air mass [kg] from pressure [Pa] and temperature [K] (eq 2, footnote 1)."""
         return pressure * self.manifold_volume / (R_AIR * temperature)
 
-    # ------------------------------------------------------ two-dim. tables
-    def __post_init__(self):
-        # Per-cell coefficients of the bilinear interpolant, c0 + c1*fm + c2*fw + c3*fw*fm:
-        # one indexing operation per evaluation instead of four.
-        for name in ("net_torque", "cylinder_flow"):
-            t = getattr(self, name)
-            coeffs = np.stack([t[:-1, :-1], t[:-1, 1:] - t[:-1, :-1], t[1:, :-1] - t[:-1, :-1],
-                               t[1:, 1:] - t[1:, :-1] - t[:-1, 1:] + t[:-1, :-1]], axis=-1)
-            object.__setattr__(self, f"_{name}_cells", coeffs)
 
-    def _bilinear(self, table, speed, mass):
-        i, fw = _cell(self.speed_grid, np.asarray(speed, dtype=float))
-        j, fm = _cell(self.mass_grid, np.asarray(mass, dtype=float))
-        cells = self._net_torque_cells if table is self.net_torque else self._cylinder_flow_cells
-        c = cells[i, j]
-        c0, c1, c2, c3 = c[..., 0], c[..., 1], c[..., 2], c[..., 3]
-        return c0 + fm * c1 + fw * (c2 + fm * c3)
+class MapsView:
+    """The tables of :class:`EngineMaps` evaluated on one backend ``xp``."""
+
+    def __init__(self, maps: EngineMaps, xp):
+        self.maps = maps
+        self.xp = xp
+        self.mass_min = float(maps.mass_grid[0])
+        self.mass_max = float(maps.mass_grid[-1])
+        self.ambient_pressure = maps.ambient_pressure
+        self.pressure = maps.pressure
+        self.air_mass = maps.air_mass
 
     def torque(self, speed, mass):
         """``T'_net(w, m_a)`` [N m] at ``C_t = 1`` (eq 27)."""
-        return self._bilinear(self.net_torque, speed, mass)
+        return self.xp.bilinear(self.maps.torque_table, speed, mass)
 
     def flow_out(self, speed, mass):
         """Cylinder air flow ``mdot_ao(w, m_a)`` [kg/s] (eqs 3, 15, 16)."""
-        return self._bilinear(self.cylinder_flow, speed, mass)
-
-    def _invert_in_mass(self, table, speed, target):
-        speed, target = np.broadcast_arrays(np.asarray(speed, dtype=float),
-                                            np.asarray(target, dtype=float))
-        i, fw = _cell(self.speed_grid, speed)
-        rows = (1 - fw)[..., None] * table[i] + fw[..., None] * table[i + 1]
-        j = np.clip(np.sum(rows < target[..., None], axis=-1) - 1, 0, self.mass_grid.size - 2)
-        lo = np.take_along_axis(rows, j[..., None], axis=-1)[..., 0]
-        hi = np.take_along_axis(rows, (j + 1)[..., None], axis=-1)[..., 0]
-        frac = np.clip((target - lo) / (hi - lo), 0.0, 1.0)
-        return self.mass_grid[j] + frac * (self.mass_grid[j + 1] - self.mass_grid[j])
+        return self.xp.bilinear(self.maps.flow_table, speed, mass)
 
     def mass_for_torque(self, speed, torque):
         """Air mass [kg] giving ``T'_net = torque`` at ``speed`` (eq 10), saturated to the grid."""
-        return self._invert_in_mass(self.net_torque, speed, torque)
+        return self.xp.invert_rows(self.maps.torque_table, speed, torque)
 
     def mass_for_flow(self, speed, flow):
         """Air mass [kg] giving ``mdot_ao = flow`` at ``speed``, saturated to the grid."""
-        return self._invert_in_mass(self.cylinder_flow, speed, flow)
+        return self.xp.invert_rows(self.maps.flow_table, speed, flow)
 
-    # ------------------------------------------------------ throttle curves
     def tc(self, angle):
         """``TC(alpha)`` [1] of the plate angle [rad] (eq 4)."""
-        return np.interp(angle, self.tc_angle, self.tc_value)
+        return self.xp.interp(angle, self.maps.tc_table)
 
     def tc_inverse(self, value):
         """Plate angle [rad] giving ``TC = value`` (eq 14); clamped to the table's range."""
-        return np.interp(value, self.tc_value, self.tc_angle)
+        return self.xp.interp(value, self.maps.tc_inverse_table)
 
     def pri(self, ratio):
         """``PRI(Pm/Pa)`` [1] (eq 4); 0 at and above ``Pm = Pa`` (no reverse flow)."""
-        return np.interp(ratio, self.pri_ratio, self.pri_value)
+        return self.xp.interp(ratio, self.maps.pri_table)
 
     def flow_in(self, max_flow, angle, pressure):
         """Throttle air flow ``MAX * TC(alpha) * PRI(Pm/Pa)`` [kg/s] (eq 4)."""
@@ -244,7 +264,7 @@ class EngineMaps:
         eq 3) and the net torque balances the load (eq 1).  The plate angle is
         clamped to the ``TC`` table's range.
         """
-        mass = self.mass_for_torque(speed, np.asarray(torque, dtype=float) / ct)
+        mass = self.mass_for_torque(speed, torque / ct)
         flow = self.flow_out(speed, mass)
         pri = self.pri(self.pressure(mass, temperature) / self.ambient_pressure)
         return mass, self.tc_inverse(flow / (max_flow * pri))

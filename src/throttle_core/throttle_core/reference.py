@@ -102,3 +102,111 @@ class Constant(Reference):
     def sample(self, t):
         t = np.asarray(t, dtype=float)
         return np.full_like(t, self.speed), np.zeros_like(t)
+
+
+class ReferenceGuard:
+    """Bounds, acceleration and jerk limits on a speed reference that arrives from outside.
+
+    A reference that respects the limits passes unchanged (the paper's
+    references do).  One that does not (a speed beyond ``[min_speed,
+    max_speed]``, an acceleration beyond ``max_accel``, a jerk beyond
+    ``max_jerk``, a speed step its acceleration does not explain) is not
+    followed: the guard's own trajectory approaches the clamped request with
+    at most ``max_accel`` and ``max_jerk``, and :meth:`apply` reports it as
+    limited until the two meet again.  The preview is the guard's trajectory
+    too, so the time advance never reads an acceleration the guard will not
+    allow.
+
+    Parameters (SI)
+    ---------------
+    min_speed, max_speed : float, rad/s
+    max_accel : float, rad/s^2
+    max_jerk : float, rad/s^3
+    sample_period : float, s
+    time_constant : float, s; how fast the guard's trajectory closes on the request
+    tolerance : float, rad/s; speed mismatch below which the two count as equal
+    """
+
+    def __init__(self, *, min_speed, max_speed, max_accel, max_jerk, sample_period,
+                 time_constant=0.1, tolerance=0.1):
+        if not 0.0 <= min_speed < max_speed:
+            raise ValueError("reference limits need 0 <= min_speed < max_speed")
+        self.min_speed, self.max_speed = float(min_speed), float(max_speed)
+        self.max_accel, self.max_jerk = float(max_accel), float(max_jerk)
+        self.h = float(sample_period)
+        self.time_constant = float(time_constant)
+        self.tolerance = float(tolerance)
+        self.state: tuple | None = None          # (speed, accel) of the guard
+        self.last_request: tuple | None = None
+        self.locked = False
+        self.limited_samples = 0
+
+    def _feasible_step(self, w0, a0, w1, a1) -> bool:
+        """From (w0, a0) to (w1, a1) in one sample within every limit."""
+        return (self.min_speed <= w1 <= self.max_speed and abs(a1) <= self.max_accel
+                and abs(a1 - a0) <= self.max_jerk * self.h * (1.0 + 1e-9)
+                and abs(w1 - w0 - 0.5 * self.h * (a0 + a1)) <= self.tolerance)
+
+    def _govern(self, w, a, w_req, a_req):
+        """One sample of the guard's trajectory towards the (clamped) request."""
+        w_req = min(max(w_req, self.min_speed), self.max_speed)
+        a_req = min(max(a_req, -self.max_accel), self.max_accel)
+        error = w_req - w
+        wanted = a_req + error / self.time_constant
+        # no faster than the jerk limit can take the acceleration away again (no overshoot)
+        brake = math.sqrt(2.0 * self.max_jerk * abs(error))
+        wanted = min(max(wanted, -brake), brake) if error != 0.0 else a_req
+        wanted = min(max(wanted, -self.max_accel), self.max_accel)
+        step = self.max_jerk * self.h
+        a_new = a + min(max(wanted - a, -step), step)
+        w_new = w + 0.5 * self.h * (a + a_new)
+        return w_new, a_new
+
+    def apply(self, speed, accel, preview_speeds=None, preview_accels=None):
+        """Guard one sample of the reference.
+
+        Parameters
+        ----------
+        speed, accel : the request now [rad/s, rad/s^2]
+        preview_speeds, preview_accels : the request at the preview points
+            (every sample period from now, point 0 = now), or None
+
+        Returns
+        -------
+        (speed, accel, preview accelerations or None, limited: bool)
+        """
+        speed, accel = float(speed), float(accel)
+        if self.state is None:
+            w0 = min(max(speed, self.min_speed), self.max_speed)
+            a0 = min(max(accel, -self.max_accel), self.max_accel)
+            self.locked = (w0 == speed and a0 == accel)
+            self.state = (w0, a0)
+        elif self.locked and self._feasible_step(*self.last_request, speed, accel):
+            self.state = (speed, accel)
+        else:
+            self.locked = False
+            self.state = self._govern(*self.state, speed, accel)
+            if abs(self.state[0] - speed) <= self.tolerance and \
+                    abs(self.state[1] - accel) <= self.max_jerk * self.h and \
+                    self.min_speed <= speed <= self.max_speed and abs(accel) <= self.max_accel:
+                self.state, self.locked = (speed, accel), True
+        self.last_request = (speed, accel)
+        limited = not self.locked
+        self.limited_samples += limited
+        if preview_speeds is None:
+            return self.state[0], self.state[1], None, limited
+        return self.state[0], self.state[1], self._preview(preview_speeds, preview_accels), limited
+
+    def _preview(self, speeds, accels):
+        """The guard's accelerations at the preview points (the request's where it is feasible)."""
+        w, a = self.state
+        out = [a]
+        feasible = self.locked
+        for i in range(1, len(speeds)):
+            if feasible and self._feasible_step(speeds[i - 1], accels[i - 1], speeds[i], accels[i]):
+                w, a = speeds[i], accels[i]
+            else:
+                feasible = False
+                w, a = self._govern(w, a, speeds[i], accels[i])
+            out.append(a)
+        return out

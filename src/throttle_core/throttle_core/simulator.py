@@ -1,162 +1,155 @@
-"""Offline closed-loop simulator: the graph's objects wired together without ROS.
+"""Offline closed-loop simulator: the graph's node cores wired together without ROS.
 
-It runs the same core objects, in the same order and with the same one-sample
-timing as the lock-step node graph:
+Per sample k, as the lock-step graph does:
 
 1. the plant's sample k (true state, noisy sensors) at ``t_k = k*h``;
-2. the reference and its preview at ``t_k``;
-3. filters -> speed surface (``Ct_hat`` of sample k-1) -> manifold surface
-   (``MAX_hat`` of k-1) -> stepper, or the PI baseline -> stepper;
-4. adaptation with sample k's ``S1``, ``S2`` (used from sample k+1 on);
-5. the plant integrates ``[t_k, t_k+1]`` holding the plate command.
+2. every other node's core, in the order of
+   :func:`throttle_core.registry.run_order`, with the outputs of sample k as
+   its inputs and the previous sample's for its lagged inputs (the adaptation
+   estimates of sample k are used from sample k+1);
+3. the plant integrates ``[t_k, t_k+1]`` with the command its throttle driver
+   lets through.
 
-Every signal is an array over draws, so a Monte-Carlo batch is one run with
-``n > 1`` and per-draw overrides of the plant's truth.  It is the reference the
-graph's bags are checked against, and the fast path for batch work.
+It runs the very cores the nodes wrap (:mod:`throttle_core.processors`), so
+the lock-step graph reproduces it to the last bit.  With ``n`` draws it runs
+them on numpy arrays, one entry per draw, with per-draw plant truth: a
+Monte-Carlo batch is one run.
+
+The result is a :class:`Run`: ``run[topic][signal]`` arrays of shape ``(K,)``
+(one engine) or ``(K, n)``, named as the topics are, the same structure the
+bag reader gives (:func:`throttle_bags.reader.aligned`).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from pathlib import Path
-
 import numpy as np
 
-from . import config as cfg
+from . import registry
+from .config import Scenario, load_maps, load_scenario
 from .plant import samples_in
-from .sensors import SensorNoise, measure
-from .units import rpm_to_rad_s
+from .processors import EnginePlantCore, core_class
 
-#: Signals recorded by default, each (K, n).
-SIGNALS = ("speed", "speed_des", "accel_des", "speed_meas", "speed_filtered", "pressure",
-           "air_mass", "air_mass_meas", "s1", "s2", "torque_des", "mass_des", "mass_des_filtered",
-           "flow_in_des", "plate_des", "plate_cmd", "plate", "ct_hat", "max_hat", "advance",
-           "torque_delayed", "load")
+__all__ = ["Run", "Scenario", "load_scenario", "simulate"]
 
 
-@dataclass
-class Scenario:
-    """A fully defined run: every node's validated parameters, plus its name."""
+class Run(dict):
+    """``{topic: {signal: array}}`` of a run, with ``t`` [s] (K,) and the scenario."""
 
-    name: str
-    params: dict
-    files: list = field(default_factory=list)
+    def __init__(self, t, topics: dict, scenario: Scenario | None = None):
+        super().__init__(topics)
+        self.t = np.asarray(t, dtype=float)
+        self.scenario = scenario
 
-    @property
-    def duration(self) -> float:
-        return self.params["engine_plant"]["duration_s"]
+    def signal(self, topic: str, name: str) -> np.ndarray:
+        """One signal (NaN where the run does not have it)."""
+        values = self.get(topic, {}).get(name)
+        if values is None:
+            return np.full(self.t.shape, np.nan)
+        return values
 
     @property
-    def sample_period(self) -> float:
-        return self.params["engine_plant"]["sample_period_s"]
+    def speed(self) -> np.ndarray:
+        """True engine speed [rad/s]."""
+        return self.signal("engine/ground_truth", "speed_rad_s")
 
     @property
-    def settle_time(self) -> float:
-        return self.params["analysis"]["settle_time_s"]
+    def speed_des(self) -> np.ndarray:
+        """The reference the controller was asked to follow [rad/s]."""
+        return self.signal("speed_reference", "speed_rad_s")
+
+    def draw(self, i: int) -> "Run":
+        """Draw ``i`` of a batch as a one-engine run."""
+        topics = {t: {s: v[:, i] if v.ndim == 2 else v for s, v in sig.items()}
+                  for t, sig in self.items()}
+        return Run(self.t, topics, self.scenario)
 
 
-def load_scenario(scenario, *extra_files, overrides: dict | None = None) -> Scenario:
-    """Read ``defaults.yaml`` + the scenario (+ extra files), validate every node's section.
-
-    ``overrides`` is ``{node: {name: value}}`` applied last (as a command-line
-    parameter would be).
-    """
-    files = cfg.scenario_files(scenario) + [Path(f) for f in extra_files]
-    raw = cfg.read_param_files(*files)
-    for node, values in (overrides or {}).items():
-        raw.setdefault(node, {}).update(values)
-    unknown = set(raw) - set(cfg.SCHEMAS) - {"/**", "recorder"}
-    if unknown:
-        raise cfg.ParameterError(f"unknown node section(s) {sorted(unknown)} in {files[-1]}")
-    params = {node: cfg.node_params(raw, node) for node in cfg.SCHEMAS}
-    return Scenario(Path(files[1]).stem, params, [str(f) for f in files])
+def _wanted(record):
+    if record is None:
+        return None
+    out: dict = {}
+    for item in record:
+        topic, _, signal = item.rpartition(":") if ":" in item else (item, "", "")
+        out.setdefault(topic, set())
+        if signal:
+            out[topic].add(signal)
+    return out
 
 
-def simulate(scenario: Scenario, *, controller: str | None = None, n: int = 1,
+def simulate(scenario: Scenario, *, controller: str | None = None, n: int | None = None,
              truth: dict | None = None, seeds=None, duration: float | None = None,
-             record=SIGNALS, pi_gains: dict | None = None) -> dict:
-    """Run the closed loop; return ``{'t': (K,), signal: (K, n), ...}`` in SI.
+             record=None, configure=None) -> Run:
+    """Run the closed loop offline.
 
     Parameters
     ----------
-    scenario : Scenario
-    controller : 'sliding' or 'pi'; default: the scenario's ``analysis.controller``
-    n : int; number of parallel draws
+    scenario : Scenario (``load_scenario``)
+    controller : 'sliding' or 'pi'; default the scenario's ``analysis.controller``
+    n : None (one engine, Python floats, what the graph computes) or the number of draws
     truth : dict of (n,) arrays, optional
         Per-draw plant truth: ``ct``, ``max_flow``, ``inertia``, ``fuel_delay``,
         ``delay_cycles``, ``load``, ``noise_speed`` (rad/s).
-    seeds : sequence of n ints, optional; default ``seed, seed+1, ...``
+    seeds : noise seeds, one per draw (default ``seed, seed+1, ...``)
     duration : float, s; default the scenario's
-    record : names of the signals to keep
-    pi_gains : dict with (n,) arrays ``kp`` [rad per rad/s], ``ki`` [rad per rad], optional
-        Per-draw PI gains (the baseline's tuning searches a grid in one batch).
+    record : topics (``"engine/ground_truth"``) or signals
+        (``"engine/ground_truth:speed_rad_s"``) to keep; default all
+    configure : callable(cores), optional; adjusts the cores before the run
+        (a batch's per-draw gains)
     """
     p = scenario.params
-    pp = p["engine_plant"]
-    controller = controller or p["analysis"]["controller"]
-    h = pp["sample_period_s"]
+    controller = controller or scenario.controller
+    h = scenario.sample_period
+    h_ns = int(round(h * 1e9))
     steps = samples_in(scenario.duration if duration is None else duration, h)
-    maps = cfg.load_maps(pp)
-    plant = cfg.build_plant(pp, maps, n=n, overrides=truth)
-    plant.reset(rpm_to_rad_s(pp["initial_speed_rpm"]))
-    seeds = [pp["seed"] + i for i in range(n)] if seeds is None else list(seeds)
-    noise = SensorNoise(cfg.noise_sigmas(pp, truth), seeds)
-    reference = cfg.build_reference(p["speed_reference"])
-    offsets = cfg.preview_offsets(p["speed_reference"])
-    speed_filter = cfg.build_speed_filter(p["sensor_filters"])
-    stepper = cfg.build_stepper(p["manifold_surface"], n=n)
-    if controller == "sliding":
-        speed_surface = cfg.build_speed_surface(p["speed_surface"], maps)
-        manifold = cfg.build_manifold_surface(p["manifold_surface"], maps)
-        ct_est, max_est = cfg.build_adaptation(p["adaptation"], n=n)
-    elif controller == "pi":
-        pi = cfg.build_pi(p["pi_controller"], maps, (stepper.min_angle, stepper.max_angle), n=n)
-        if pi_gains:
-            pi.kp, pi.ki = np.asarray(pi_gains["kp"], float), np.asarray(pi_gains["ki"], float)
-    else:
-        raise ValueError(f"controller must be 'sliding' or 'pi', got {controller!r}")
-
-    out = {name: np.empty((steps, n)) for name in record}
-    t_axis = np.arange(steps) * h
-    nan = np.full(n, np.nan)
+    names = registry.node_names(controller, roles=("plant", "sensing", "reference", "controller"))
+    order = registry.run_order(names)
+    maps = load_maps(p["engine_plant"])
+    plant = EnginePlantCore(p["engine_plant"], n, maps, truth=truth, seeds=seeds)
+    cores = {name: core_class(name)(p[name], n, maps if p[name].get("maps_file") ==
+                                    p["engine_plant"]["maps_file"] else None) for name in order}
+    for core in cores.values():
+        if hasattr(core, "activate"):
+            core.activate()
+    if configure is not None:
+        configure(cores)
+    wanted = _wanted(record)
+    rows: dict = {}
+    lagged: dict = {}
+    plant.start(0)
     for k in range(steps):
-        t = t_axis[k]
-        truth_k = plant.truth()
-        meas = measure(truth_k, noise.sample(), pp["plant.temperature_k"])
-        speed_des, accel_des = reference.sample(t)
-        speed_f = speed_filter.update(meas["speed"])
-        air_mass_meas = maps.air_mass(meas["pressure"], meas["temperature"])
-        if k == 0:
-            stepper.reset(meas["plate"])
-            if controller == "pi":
-                pi.reset(meas["plate"], speed_des, accel_des)
-        row = {"speed": truth_k["speed"], "speed_des": speed_des, "accel_des": accel_des,
-               "speed_meas": meas["speed"], "speed_filtered": speed_f,
-               "pressure": truth_k["pressure"], "air_mass": truth_k["air_mass"],
-               "air_mass_meas": air_mass_meas, "plate": truth_k["plate"],
-               "torque_delayed": truth_k["torque_delayed"], "load": truth_k["load"]}
-        if controller == "sliding":
-            ct_hat, max_hat = ct_est.value, max_est.value
-            sp = speed_surface.update(speed_f, speed_des, accel_des, ct_hat,
-                                      (offsets, reference.preview(t, offsets)))
-            mf = manifold.update(air_mass_meas, speed_f, meas["pressure"], sp["mass_des"], max_hat)
-            plate_cmd = stepper.update(mf["plate_des"])
-            hold = mf["saturated"]
-            ct_est.update(sp["s1"], sp["torque_des"], hold)
-            max_est.update(mf["s2"], mf["flow_in_des"], hold)
-            row.update(s1=sp["s1"], s2=mf["s2"], torque_des=sp["torque_des"],
-                       mass_des=sp["mass_des"], mass_des_filtered=mf["mass_des_filtered"],
-                       flow_in_des=mf["flow_in_des"], plate_des=mf["plate_des"],
-                       ct_hat=ct_hat, max_hat=max_hat, advance=sp["advance"])
+        stamp = k * h_ns
+        outs, _action = plant.sample(k * h)
+        for name in order:
+            spec = registry.NODES[name]
+            core = cores[name]
+            inputs = {t: outs[t] for t in spec.input_topics() if t in outs}
+            for t in spec.input_topics("lagged"):
+                inputs[t] = lagged.get(t) or core.lagged_initials()[t]
+            outs.update(core.step(stamp, inputs))
+        for topic, values in outs.items():
+            if wanted is not None and topic not in wanted:
+                continue
+            keep = rows.setdefault(topic, {})
+            for signal, value in values.items():
+                if signal.startswith("preview_") or (wanted and wanted[topic]
+                                                     and signal not in wanted[topic]):
+                    continue
+                keep.setdefault(signal, []).append(value)
+        lagged = {t: outs[t] for t in ("adaptation/estimates",) if t in outs}
+        command = outs["throttle/command"]["plate_rad"]
+        if n is None:
+            plant.offer(stamp, command, stamp)
+            plant.advance(stamp)
         else:
-            res = pi.update(speed_f, speed_des, accel_des)
-            plate_cmd = stepper.update(res["plate_des"])
-            row.update(s1=speed_f - speed_des, s2=nan, torque_des=nan, mass_des=nan,
-                       mass_des_filtered=nan, flow_in_des=nan, plate_des=res["plate_des"],
-                       ct_hat=nan, max_hat=nan, advance=nan)
-        row["plate_cmd"] = plate_cmd
-        for name in record:
-            out[name][k] = row[name]
-        plant.step(plate_cmd)
-    out["t"] = t_axis
+            plant.advance(stamp, command)
+    topics = {t: {s: _stack(v, n, steps) for s, v in sig.items()} for t, sig in rows.items()}
+    return Run(np.arange(steps) * h, topics, scenario)
+
+
+def _stack(values: list, n, steps) -> np.ndarray:
+    if n is None:
+        return np.asarray(values, dtype=float)
+    out = np.empty((steps, n))
+    for k, v in enumerate(values):
+        out[k] = v
     return out
 

@@ -1,59 +1,92 @@
-"""What every node of the graph shares: parameters from a schema, diagnostics, sample sync.
+"""What every node of the graph shares: parameters, checked inputs, diagnostics, its core.
 
-:class:`ThrottleNode` declares the node's parameters from its
-``throttle_core`` schema (description, unit, range, read-only), validates
-them at start-up and on every change (an invalid change is rejected with the
-reason and changes nothing), and reports on ``/diagnostics`` once a second.
+:class:`NodeBase` (mixed into ``rclpy.node.Node`` or ``LifecycleNode``):
 
-:class:`SampleSync` collects the messages of one sample (matched by stamp) and
-calls back when a sample is complete; :class:`LaggedInput` is an input used one
-sample late (the adaptation estimates), waited for in lock-step mode.
+* declares the node's parameters from its schema (description, exact range,
+  read-only) and checks its whole start-up configuration, however the node
+  was started: unknown or misspelt keys and sections in its parameter files,
+  wrong types, invalid values and map files stop it with
+  :class:`ConfigurationError` (``main`` prints one line and exits 2);
+* serves the parameter services itself (:class:`GuardedParameterService`):
+  a malformed request is answered with a failure, never raised into the
+  executor; empty names and oversized arrays are refused before any work;
+  changes are rate-limited so parameter traffic cannot starve the samples;
+  what changes timing or safety (``use_sim_time``, the watchdog, the stamp
+  tolerance, read-only parameters) is fixed once the node runs;
+* subscribes to serialised messages and refuses, before they reach the
+  sample matching, the oversized, the malformed (:mod:`.interfaces`), and
+  those stamped too far in the future or (in real time) too long ago;
+* reports on ``/diagnostics``: health with hysteresis, STALE without data,
+  readiness for the start gate, loop figures, refused messages, the
+  real-time settings; once a second on the node's clock (so a lock-step run's
+  diagnostics stop with its ``/clock``), at once on a change of readiness;
+* watches publisher counts on the topics that must have one publisher.
 
-:func:`main` runs a node the way the ROS 2 Jazzy demos do, quietly on Ctrl-C
-or SIGTERM, and exits with status 2 and one clear line when the configuration
-is invalid.
+:class:`CoreNode` wraps a core of :mod:`throttle_core.processors`: it matches
+the inputs of each sample by stamp, calls the core and publishes its outputs.
+The node classes are thin subclasses of it.
 """
 from __future__ import annotations
 
+import functools
 import math
-import os
 import sys
 import time
-from collections import deque
+import traceback
 
-import numpy as np
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
-                                SetParametersResult)
+                                ParameterType, SetParametersResult)
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.lifecycle import TransitionCallbackReturn
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.parameter_service import ParameterService
+from rclpy.serialization import deserialize_message
 
+from throttle_core.config import check_param_files, load_maps, read_param_files
 from throttle_core.maps import MapError
-from throttle_core.parameters import ParameterError, Schema
+from throttle_core.parameters import ParameterError
+from throttle_core.processors import core_class
+from throttle_core.registry import NODES, SCHEMAS, TOPICS
+from throttle_core.timing import (ERROR, OK, STALE, WARN, LaggedSampler, LoopStats, SampleSync,
+                                  StampGate, Watchdog)
 
 from . import interfaces as itf
 
-LEVELS = {"OK": DiagnosticStatus.OK, "WARN": DiagnosticStatus.WARN,
-          "ERROR": DiagnosticStatus.ERROR, "STALE": DiagnosticStatus.STALE}
-_BIG = 1e300
+LEVELS = {OK: DiagnosticStatus.OK, WARN: DiagnosticStatus.WARN, ERROR: DiagnosticStatus.ERROR,
+          STALE: DiagnosticStatus.STALE}
+#: Parameters whose change on a running node would switch its timing or safety off.
+FIXED_AT_START = ("use_sim_time",)
+#: Largest array a parameter request may carry.
+MAX_PARAMETER_ARRAY = 1024
+#: Parameter changes accepted per second (a burst of twice that), beyond which they are refused.
+PARAMETER_RATE = 10.0
+_VALID_TYPES = {ParameterType.PARAMETER_NOT_SET, ParameterType.PARAMETER_BOOL,
+                ParameterType.PARAMETER_INTEGER, ParameterType.PARAMETER_DOUBLE,
+                ParameterType.PARAMETER_STRING, ParameterType.PARAMETER_BYTE_ARRAY,
+                ParameterType.PARAMETER_BOOL_ARRAY, ParameterType.PARAMETER_INTEGER_ARRAY,
+                ParameterType.PARAMETER_DOUBLE_ARRAY, ParameterType.PARAMETER_STRING_ARRAY}
+_ARRAYS = ("byte_array_value", "bool_array_value", "integer_array_value", "double_array_value",
+           "string_array_value")
 
 
 class ConfigurationError(RuntimeError):
-    """The node cannot start: a parameter or a map file is invalid."""
+    """The node cannot start: a parameter, a parameter file or a map file is invalid."""
 
 
-def _descriptor(p) -> ParameterDescriptor:
+def descriptor(p) -> ParameterDescriptor:
+    """The ROS descriptor of a schema parameter; an open bound becomes the next float inside it."""
     desc = ParameterDescriptor(description=p.description, read_only=p.read_only)
     if p.choices:
         desc.additional_constraints = "one of: " + ", ".join(p.choices)
     if p.kind is float and (p.low is not None or p.high is not None):
-        desc.floating_point_range = [FloatingPointRange(
-            from_value=float(p.low if p.low is not None else -_BIG),
-            to_value=float(p.high if p.high is not None else _BIG), step=0.0)]
+        low = -sys.float_info.max if p.low is None else float(p.low)
+        if p.open_low and p.low is not None:
+            low = math.nextafter(low, math.inf)
+        high = sys.float_info.max if p.high is None else float(p.high)
+        desc.floating_point_range = [FloatingPointRange(from_value=low, to_value=high, step=0.0)]
     if p.kind is int and (p.low is not None or p.high is not None):
         desc.integer_range = [IntegerRange(from_value=int(p.low if p.low is not None else -2 ** 62),
                                            to_value=int(p.high if p.high is not None else 2 ** 62),
@@ -61,223 +94,164 @@ def _descriptor(p) -> ParameterDescriptor:
     return desc
 
 
-class LoopStats:
-    """Period, jitter, compute time and latency of a node's per-sample work (wall clock)."""
-
-    def __init__(self, period_s: float, window: int = 2000):
-        self.period_s = period_s
-        self.arrivals = deque(maxlen=window)
-        self.compute = deque(maxlen=window)
-        self.latency = deque(maxlen=window)
-        self.samples = 0
-        self.missed = 0
-
-    def arrival(self, now=None):
-        self.arrivals.append(time.monotonic() if now is None else now)
-        self.samples += 1
-
-    def done(self, started: float, latency: float | None = None):
-        elapsed = time.monotonic() - started
-        self.compute.append(elapsed)
-        if latency is not None:
-            self.latency.append(latency)
-            if latency > self.period_s:
-                self.missed += 1
-
-    def values(self) -> dict:
-        out = {"samples": self.samples, "missed_deadlines": self.missed}
-        if len(self.arrivals) > 2:
-            periods = np.diff(np.asarray(self.arrivals))
-            out["period_mean_ms"] = float(np.mean(periods) * 1e3)
-            out["period_jitter_ms"] = float(np.std(periods) * 1e3)
-        if self.compute:
-            c = np.asarray(self.compute)
-            out["compute_median_ms"] = float(np.median(c) * 1e3)
-            out["compute_max_ms"] = float(np.max(c) * 1e3)
-        if self.latency:
-            lat = np.asarray(self.latency)
-            out["latency_median_ms"] = float(np.median(lat) * 1e3)
-            out["latency_p99_ms"] = float(np.percentile(lat, 99) * 1e3)
-            out["latency_max_ms"] = float(np.max(lat) * 1e3)
-        return out
+def transition(method):
+    """A lifecycle callback whose exception is logged with its traceback (rclpy drops it)."""
+    @functools.wraps(method)
+    def wrapper(self, state):
+        try:
+            return method(self, state)
+        except Exception:  # noqa: BLE001 - reported, and the transition fails with ERROR
+            self.get_logger().error(f"{method.__name__} failed:\n{traceback.format_exc()}")
+            return TransitionCallbackReturn.ERROR
+    return wrapper
 
 
-class SampleSync:
-    """Collect one message per input for each sample stamp; call back when a sample is complete.
-
-    Samples complete in stamp order; an older incomplete sample is dropped
-    (and counted) once a newer one completes.
-    """
-
-    def __init__(self, required, callback, max_pending: int = 64, on_late=None):
-        self.required = tuple(required)
-        self.callback = callback
-        self.on_late = on_late
-        self.max_pending = max_pending
-        self.pending: dict[int, dict] = {}
-        self.dropped = 0
-        self.last_stamp: int | None = None
-
-    def put(self, name: str, stamp_ns: int, value):
-        if self.last_stamp is not None and stamp_ns <= self.last_stamp:
-            self.dropped += 1              # late or repeated: that sample is done
-            if self.on_late is not None:
-                self.on_late(name, stamp_ns)
-            return
-        slot = self.pending.setdefault(stamp_ns, {})
-        slot[name] = value
-        if len(slot) == len(self.required):
-            for stamp in [s for s in self.pending if s < stamp_ns]:
-                del self.pending[stamp]
-                self.dropped += 1
-            del self.pending[stamp_ns]
-            self.last_stamp = stamp_ns
-            self.callback(stamp_ns, slot)
-        elif len(self.pending) > self.max_pending:
-            del self.pending[min(self.pending)]
-            self.dropped += 1
+def param_files_in(args) -> list[str]:
+    """The ``--params-file`` arguments of a ROS command line."""
+    args = list(args or [])
+    return [args[i + 1] for i, a in enumerate(args[:-1]) if a == "--params-file"]
 
 
-class LaggedInput:
-    """An input used one sample late (the estimates from the previous sample).
+class TokenBucket:
+    """At most ``rate`` events a second, in bursts of up to ``burst``."""
 
-    In lock-step mode (``wait=True``) a sample is processed only once the value
-    stamped with the previous sample has arrived, so runs are deterministic;
-    in real time the latest value is used.
-    """
+    def __init__(self, rate: float, burst: float):
+        self.rate, self.burst = rate, burst
+        self.tokens = burst
+        self.last = time.monotonic()
 
-    def __init__(self, wait: bool, initial):
-        self.wait = wait
-        self.value = initial
-        self.stamp: int | None = None
-
-    def update(self, stamp_ns: int, value):
-        if self.stamp is None or stamp_ns > self.stamp:
-            self.stamp, self.value = stamp_ns, value
-
-    def ready(self, previous_stamp: int | None) -> bool:
-        if not self.wait or previous_stamp is None:
+    def take(self) -> bool:
+        """Spend a token if one is left."""
+        now = time.monotonic()
+        self.tokens = min(self.burst, self.tokens + (now - self.last) * self.rate)
+        self.last = now
+        if self.tokens >= 1.0:
+            self.tokens -= 1.0
             return True
-        return self.stamp is not None and self.stamp >= previous_stamp
+        return False
 
 
-class LaggedSampler:
-    """Process complete samples in order, each with the estimate of the sample before.
+class GuardedParameterService(ParameterService):
+    """rclpy's parameter services, with every request checked before rclpy sees it."""
 
-    ``sample(stamp, values)`` queues a complete sample; ``estimate(stamp, value)``
-    records an estimate.  In lock-step mode a sample waits until the estimate
-    stamped with the previously processed sample has arrived.
-    """
+    def __init__(self, node):
+        super().__init__(node)
+        self.bucket = TokenBucket(PARAMETER_RATE, 2 * PARAMETER_RATE)
+        self.refused = 0
 
-    def __init__(self, wait: bool, initial, process):
-        self.gate = LaggedInput(wait, initial)
-        self.process = process
-        self.pending: deque = deque()
-        self.previous: int | None = None
+    @staticmethod
+    def malformed(p) -> str | None:
+        """Why a ``rcl_interfaces/Parameter`` of a request is unusable, or None."""
+        if not p.name:
+            return "empty parameter name"
+        if p.value.type not in _VALID_TYPES:
+            return f"parameter {p.name}: invalid type {p.value.type}"
+        for field in _ARRAYS:
+            if len(getattr(p.value, field)) > MAX_PARAMETER_ARRAY:
+                return f"parameter {p.name}: array longer than {MAX_PARAMETER_ARRAY}"
+        return None
 
-    def sample(self, stamp_ns: int, values: dict):
-        self.pending.append((stamp_ns, values))
-        self._drain()
+    def _set(self, params) -> SetParametersResult:
+        for p in params:
+            reason = self.malformed(p)
+            if reason:
+                self.refused += 1
+                return SetParametersResult(successful=False, reason=reason)
+        if not self.bucket.take():
+            self.refused += 1
+            return SetParametersResult(successful=False, reason="too many parameter changes: at "
+                                       f"most {PARAMETER_RATE:g} a second")
+        node = self._get_node()
+        try:
+            return node.set_parameters_atomically([Parameter.from_parameter_msg(p) for p in params])
+        except (ParameterException, ValueError, TypeError) as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
 
-    def estimate(self, stamp_ns: int, value):
-        self.gate.update(stamp_ns, value)
-        self._drain()
+    def _set_parameters_callback(self, request, response):
+        for p in request.parameters[:MAX_PARAMETER_ARRAY]:
+            response.results.append(self._set([p]))
+        return response
 
-    def _drain(self):
-        while self.pending and self.gate.ready(self.previous):
-            stamp, values = self.pending.popleft()
-            self.previous = stamp
-            self.process(stamp, values, self.gate.value)
+    def _set_parameters_atomically_callback(self, request, response):
+        response.result = self._set(list(request.parameters[:MAX_PARAMETER_ARRAY]))
+        return response
 
 
-class ThrottleNode(Node):
-    """Base of every node: schema parameters, validation on change, diagnostics."""
+class NodeBase:
+    """Shared plumbing of every node; call :meth:`_setup` right after the rclpy constructor."""
 
-    def __init__(self, node_name: str, schema: Schema, **kwargs):
-        super().__init__(node_name, **kwargs)
-        self.schema = schema
-        self.params = self._declare_schema()
-        self.period_s = float(self.params.get("sample_period_s", 0.012))
-        self.stats = LoopStats(self.period_s)
-        self._health = ("OK", "starting")
-        self._diag_pub = self.create_publisher(DiagnosticArray, itf.DIAGNOSTICS, itf.DIAGNOSTICS_QOS)
+    NODE = ""
+
+    # ------------------------------------------------------------ set-up
+    def _setup(self, param_files=()):
+        self.spec = NODES[self.NODE]
+        self.schema = self.spec.schema
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)
-        self.create_timer(1.0, self._diagnostics_callback, clock=self._wall)
+        self.params = self._declare_parameters(param_files)
+        self.lockstep = bool(self.get_parameter("use_sim_time").value)
+        self.period_s = float(self.params.get("sample_period_s", 0.012))
+        self.period_ns = int(round(self.period_s * 1e9))
+        self.stats = LoopStats(self.period_s)
+        self.refused: dict = {}
+        self.finished = False
+        self.exit_code = 0
+        self.realtime_report: dict = {}
+        self._ready_reported = None
+        self._ready_sent = 0.0
+        self._first_sample = False
+        self._publisher_guards: dict = {}            # topic -> (expected publishers, reaction)
+        self._ambiguous: set = set()
+        self._diag_pub = self.create_publisher(DiagnosticArray, itf.DIAGNOSTICS,
+                                               itf.topic_qos(itf.DIAGNOSTICS))
+        self._param_service = GuardedParameterService(self)
         self.add_on_set_parameters_callback(self._on_set_parameters)
-        self.inputs_connected = False
-        self._inputs: tuple = ()
-        self._inputs_timer = None
-        self._stale = False
-        if "watchdog.timeout_periods" in self.params:
-            self.create_timer(self.period_s, self._staleness_callback, clock=self._wall)
+        self.add_post_set_parameters_callback(self._post_set_parameters)
+        # diagnostics once a second of the node's own clock: they stop with a lock-step run
+        self.create_timer(1.0, self.publish_diagnostics)
+        self.create_timer(0.05, self._startup_callback, clock=self._wall)
+        self.create_timer(0.1, self._guard_callback, clock=self._wall)
 
-    def _staleness_callback(self):
-        """Real time: report ERROR when no sample arrived for ``watchdog.timeout_periods``.
-
-        Every node watches its inputs this way; the actuator also acts on it
-        (see manifold_surface).  In lock-step the plant's timeout covers a silent graph.
-        """
-        if self.lockstep or not self.stats.arrivals:
-            return
-        silent = (time.monotonic() - self.stats.arrivals[-1]) / self.period_s
-        if silent > self.params["watchdog.timeout_periods"] and not self._stale:
-            self._stale = True
-            if self._health[0] != "ERROR":          # a node's own fault report stays first
-                self.set_health("ERROR", f"stale input: no complete sample for {silent:.1f} periods")
-        elif silent <= self.params["watchdog.timeout_periods"] and self._stale:
-            self._stale = False
-            if self._health[1].startswith("stale input: no complete sample"):
-                self.set_health("OK", "samples arriving again")
-
-    # ------------------------------------------------------------ inputs
-    def subscribe_sample(self, sync: "SampleSync", name: str, msg_type, topic: str, value=None):
-        """Feed ``topic`` into ``sync`` as input ``name``, keyed by each message's stamp.
-
-        ``value(msg)`` extracts what the sample keeps (the message itself if None).
-        """
-        extract = value or (lambda msg: msg)
-        return self.create_subscription(
-            msg_type, topic, lambda msg: sync.put(name, itf.stamp_to_ns(msg.header.stamp), extract(msg)),
-            itf.DATA_QOS)
-
-    def watch_inputs(self, topics):
-        """Report ``inputs_connected`` once every topic in ``topics`` has a publisher.
-
-        The plant starts its first sample only when every node of the graph
-        reports its inputs connected (on /diagnostics, sent at once when it
-        becomes true), so no node misses the start of a run to slow discovery.
-        """
-        self._inputs = tuple(self.resolve_topic_name(t) for t in topics)
-        self._inputs_timer = self.create_timer(0.05, self._inputs_callback, clock=self._wall)
-
-    def _inputs_callback(self):
-        if all(self.count_publishers(t) > 0 for t in self._inputs):
-            self.inputs_connected = True
-            self._inputs_timer.cancel()
-            self._diagnostics_callback()
-
-    # ------------------------------------------------------------ params
-    def _declare_schema(self) -> dict:
+    def _declare_parameters(self, param_files) -> dict:
         values = {}
         for p in self.schema.params:
             default = p.default
             if isinstance(default, (list, tuple)) and not default:
                 default = Parameter.Type.DOUBLE_ARRAY
             try:
-                param = self.declare_parameter(p.name, default, _descriptor(p))
+                value = self.declare_parameter(p.name, default, descriptor(p)).value
             except ParameterException as exc:
                 raise ConfigurationError(f"{self.get_name()}: parameter {p.name}: {exc}") from None
-            value = param.value
             if p.kind is list:
                 value = [] if value is None else [float(v) for v in value]
             values[p.name] = value
+        declared = {p.name for p in self.schema.params}
+        known = {p.name for schema in SCHEMAS.values() for p in schema.params}
+        for name in self._parameter_overrides:
+            if name not in declared and name not in known and name not in ("use_sim_time",) \
+                    and not name.startswith(("qos_overrides.", "start_type_description")):
+                raise ConfigurationError(f"{self.get_name()}: unknown parameter '{name}'")
         try:
+            if param_files:
+                check_param_files(read_param_files(*param_files), nodes=(), strict=False)
+                own = read_param_files(*param_files).get(self.NODE, {})
+                unknown = [k for k in own if k not in declared and k != "use_sim_time"
+                           and not k.startswith(("qos_overrides.", "start_type_description"))]
+                if unknown:
+                    raise ParameterError(f"{self.NODE}: unknown parameter '{unknown[0]}'")
             return self.schema.validate(values)
         except ParameterError as exc:
             raise ConfigurationError(str(exc)) from None
 
+    # ------------------------------------------------------------ parameters
     def _on_set_parameters(self, changes) -> SetParametersResult:
-        own = {c.name: c.value for c in changes if c.name in {p.name for p in self.schema.params}}
+        if getattr(self, "_started", False):
+            for c in changes:
+                if c.name in FIXED_AT_START:
+                    return SetParametersResult(successful=False, reason=(
+                        f"{c.name} is fixed once the node runs: it switches its timing and "
+                        "safety checks"))
+        names = {p.name for p in self.schema.params}
+        own = {c.name: c.value for c in changes if c.name in names}
         if not own:
             return SetParametersResult(successful=True)
         for name, value in list(own.items()):
@@ -285,42 +259,140 @@ class ThrottleNode(Node):
                 own[name] = [float(v) for v in value]
         try:
             merged = self.schema.validate(own, base=self.params)
-            self.apply_parameters(merged, set(own))
+            self.check_parameters(merged, set(own))
         except (ParameterError, ValueError) as exc:
-            self.get_logger().warning(f"rejected parameter change: {exc}")
+            self.get_logger().warning(f"refused parameter change: {exc}",
+                                      throttle_duration_sec=1.0)
             return SetParametersResult(successful=False, reason=str(exc))
-        self.params = merged
-        self.get_logger().info("parameters changed: " + ", ".join(
-            f"{k}={merged[k]}" for k in sorted(own)))
+        self._pending_params = (merged, set(own))
         return SetParametersResult(successful=True)
 
-    def apply_parameters(self, params: dict, changed: set):
-        """Hand accepted values to the core; raise ValueError to reject. Default: nothing live."""
-        live = {p.name for p in self.schema.params if not p.read_only}
-        if changed - live:
-            raise ValueError(f"cannot change {sorted(changed - live)} on a running node")
+    def _post_set_parameters(self, changes):
+        pending = getattr(self, "_pending_params", None)
+        if pending is None:
+            return
+        self._pending_params = None
+        merged, changed = pending
+        self.params = merged
+        self.apply_parameters(merged, changed)
+        self.get_logger().info("parameters changed: " + ", ".join(
+            f"{k}={merged[k]}" for k in sorted(changed)), throttle_duration_sec=1.0)
 
-    # ------------------------------------------------------- diagnostics
-    def set_health(self, level: str, message: str):
-        if (level, message) != self._health:
-            # rclpy ties a severity to each call site, hence three calls
-            text = f"health {level}: {message}"
-            if level == "ERROR":
-                self.get_logger().error(text)
-            elif level == "WARN":
-                self.get_logger().warning(text)
-            else:
-                self.get_logger().info(text)
-        self._health = (level, message)
+    def check_parameters(self, params: dict, changed: set):
+        """Raise ValueError to refuse a change (after the schema accepted it)."""
+
+    def apply_parameters(self, params: dict, changed: set):
+        """Hand accepted values to the core."""
+
+    # ------------------------------------------------------------ inputs
+    def subscribe_checked(self, topic: str, callback, gate: StampGate | None = None):
+        """Subscribe to ``topic``; ``callback(stamp_ns, values)`` gets only messages that pass.
+
+        Oversized (bytes), malformed (codec) and, with ``gate``, future or
+        stale messages are refused and counted per reason.
+        """
+        decoder = itf.codec(topic)
+        cls = decoder.msg_class
+
+        def on_bytes(data):
+            if len(data) > itf.MAX_BYTES:
+                return self.refuse(topic, "oversized")
+            try:
+                stamp, values = decoder.decode(deserialize_message(data, cls))
+            except itf.InvalidMessage as exc:
+                return self.refuse(topic, f"malformed: {exc}")
+            except Exception:  # noqa: BLE001 - undecodable bytes from a foreign publisher
+                return self.refuse(topic, "undecodable")
+            if gate is not None:
+                why = gate.check(stamp, self.get_clock().now().nanoseconds)
+                if why:
+                    return self.refuse(topic, f"stamp {why}")
+            callback(stamp, values)
+
+        return self.create_subscription(cls, topic, on_bytes, itf.topic_qos(topic), raw=True)
+
+    def refuse(self, topic: str, why: str):
+        """Count a refused message (logged at most once a second)."""
+        key = f"{topic}: {why.split(':')[0]}"
+        self.refused[key] = self.refused.get(key, 0) + 1
+        self.get_logger().warning(f"refused a message on {topic}: {why}", throttle_duration_sec=1.0)
+
+    def stamp_gate(self) -> StampGate:
+        """The gate of one input: future stamps always, stale ones in real time."""
+        future = int(self.params["stamps.future_tolerance_periods"] * self.period_ns)
+        max_age = None if self.lockstep else int(self.params["watchdog.timeout_periods"]
+                                                 * self.period_ns)
+        return StampGate(future, max_age, follow_samples=self.lockstep)
+
+    def guard_publishers(self, topic: str, reaction, expected: int = 1):
+        """Call ``reaction(count)`` while ``topic`` has more than ``expected`` publishers."""
+        self._publisher_guards[topic] = (expected, reaction)
+
+    def _guard_callback(self):
+        for topic, (expected, reaction) in self._publisher_guards.items():
+            count = self.count_publishers(self.resolve_topic_name(topic))
+            if count > expected:
+                if topic not in self._ambiguous:
+                    self._ambiguous.add(topic)
+                    self.get_logger().error(f"{count} publishers on {topic}, {expected} expected")
+                reaction(count)
+            elif topic in self._ambiguous:
+                self._ambiguous.discard(topic)
+                self.get_logger().warning(f"{topic} has {count} publisher(s) again")
+
+    # ------------------------------------------------------------ readiness
+    def readiness(self) -> dict:
+        """Start-gate report: inputs connected, outputs matched (subscribers per topic)."""
+        inputs = [self.resolve_topic_name(t) for t in self.spec.input_topics()]
+        out = {"inputs_connected": all(self.count_publishers(t) > 0 for t in inputs)}
+        for topic, pub in getattr(self, "_publishers_by_topic", {}).items():
+            if TOPICS[topic].relative or topic == itf.CLOCK:
+                out[f"matched.{topic}"] = pub.get_subscription_count()
+        out["ready"] = out["inputs_connected"] and self.is_ready()
+        return out
+
+    def is_ready(self) -> bool:
+        """Beyond connected inputs: is the node ready for the first sample (managed: active)?"""
+        return True
+
+    def _startup_callback(self):
+        """Until the first sample: report readiness on /diagnostics at once when it changes, and
+        twice a second anyway (the plant may subscribe late; /diagnostics is not latched)."""
+        if self._first_sample:
+            return
+        report = self.readiness()
+        now = time.monotonic()
+        if report != self._ready_reported or now - self._ready_sent >= 0.5:
+            self._ready_reported = report
+            self._ready_sent = now
+            self.publish_diagnostics()
+
+    def first_sample(self):
+        """Called on the first sample: from now on diagnostics follow the node's clock."""
+        self._first_sample = True
+
+    # ------------------------------------------------------------ diagnostics
+    def health(self):
+        """(level, message) of the node (from its core, where it has one)."""
+        return (STALE, "no data yet")
 
     def diagnostic_values(self) -> dict:
-        return {**self.stats.values(), "inputs_connected": self.inputs_connected}
+        """Figures for /diagnostics."""
+        values = {**self.stats.values(), **(self._ready_reported or self.readiness())}
+        values.update({f"refused.{k}": v for k, v in self.refused.items()})
+        values.update({f"realtime.{k}": v for k, v in self.realtime_report.items()})
+        values["lockstep"] = self.lockstep
+        return values
 
-    def _diagnostics_callback(self):
+    def publish_diagnostics(self):
+        """One DiagnosticStatus of this node on /diagnostics."""
+        level, message = self.health()
+        if self._ambiguous:
+            level, message = ERROR, f"more than one publisher on {', '.join(sorted(self._ambiguous))}"
         status = DiagnosticStatus()
-        status.level = LEVELS[self._health[0]]
+        status.level = LEVELS[level]
         status.name = f"{self.get_namespace().rstrip('/')}/{self.get_name()}"
-        status.message = self._health[1]
+        status.message = message
         status.hardware_id = "throttle_control"
         status.values = [KeyValue(key=k, value=(f"{v:.4g}" if isinstance(v, float) else str(v)))
                          for k, v in sorted(self.diagnostic_values().items())]
@@ -329,55 +401,148 @@ class ThrottleNode(Node):
         msg.status = [status]
         self._diag_pub.publish(msg)
 
-    @property
-    def lockstep(self) -> bool:
-        return bool(self.get_parameter("use_sim_time").value)
+    def log_health_change(self, level, message):
+        """Log a change of level (once per change, not per sample)."""
+        text = f"health {level}: {message}"
+        if level == ERROR:
+            self.get_logger().error(text)
+        elif level in (WARN, STALE):
+            self.get_logger().warning(text)
+        else:
+            self.get_logger().info(text)
 
-    @staticmethod
-    def finite(*values) -> bool:
-        return all(math.isfinite(v) for v in values)
+    def on_exit(self):
+        """Called once before the node is destroyed (close files, log the last words)."""
 
 
-def _executor():
-    """The executor named by ``$THROTTLE_EXECUTOR``: events (default), single or multi.
+class CoreNode(NodeBase):
+    """A node that wraps a core: match inputs by stamp, step the core, publish its outputs.
 
-    rclpy 7.1's EventsExecutor halves the graph's per-hop latency against the
-    SingleThreadedExecutor on this workload (see benchmarks/graph_timing.py).
+    Subclasses set ``NODE`` (the registry name) and mix in ``rclpy.node.Node``
+    or ``LifecycleNode``.  Cores are built by :meth:`build_core` (for managed
+    nodes, on configure).
     """
-    kind = os.environ.get("THROTTLE_EXECUTOR", "events")
-    if kind == "events":
-        from rclpy.experimental import EventsExecutor
-        return EventsExecutor()
-    if kind == "multi":
-        from rclpy.executors import MultiThreadedExecutor
-        return MultiThreadedExecutor(num_threads=2)
-    if kind != "single":
-        raise ConfigurationError(f"THROTTLE_EXECUTOR must be events, single or multi, not {kind!r}")
-    return SingleThreadedExecutor()
+
+    def __init__(self, param_files=(), **kwargs):
+        self._setup(param_files)
+        try:
+            self.maps = load_maps(self.params) if "maps_file" in self.params else None
+        except MapError as exc:
+            raise ConfigurationError(str(exc)) from None
+        self.core = None
+        self._last_health = None
+        self._publishers_by_topic = {}
+        self._codecs = {}
+        for topic in self.spec.outputs:
+            if topic == itf.CLOCK and not self.lockstep:
+                continue
+            self._codecs[topic] = itf.codec(topic)
+            self._publishers_by_topic[topic] = self.create_publisher(
+                self._codecs[topic].msg_class, topic, itf.topic_qos(topic))
+        self.watchdog = Watchdog(int(self.params["watchdog.timeout_periods"] * self.period_ns),
+                                 late_ns=self.period_ns)
+        self._setup_inputs()
+
+    # ---------------------------------------------------------- core
+    def build_core(self):
+        """Build the core from the present parameters."""
+        self.core = core_class(self.NODE)(self.params, None, self.maps)
+        if self.sampler is not None:
+            for topic, value in self.core.lagged_initials().items():
+                self.sampler.inputs[topic].value = value
+
+    def check_parameters(self, params, changed):
+        """A core may refuse values the schema accepts (a table reference that goes back)."""
+        if self.core is not None and hasattr(self.core, "preflight"):
+            self.core.preflight(params)
+
+    def apply_parameters(self, params, changed):
+        """Live changes go to the live core; its state (filters, integrators) carries on."""
+        if self.core is not None:
+            self.core.configure(params, changed)
+
+    def health(self):
+        """The core's health, or STALE before it exists."""
+        if self.core is None:
+            return (STALE, "not configured")
+        return (self.core.health.level, self.core.health.message)
+
+    # ---------------------------------------------------------- inputs
+    def _setup_inputs(self):
+        sample = self.spec.input_topics("sample")
+        lagged = self.spec.input_topics("lagged")
+        self.sync = SampleSync(sample, self._complete, on_late=self.on_late) if sample else None
+        self.sampler = LaggedSampler(self.lockstep, {t: None for t in lagged}, self._process) \
+            if sample else None
+        for topic in sample:
+            self.subscribe_checked(topic, lambda s, v, t=topic: self._sample_input(t, s, v),
+                                   self.stamp_gate())
+        for topic in lagged:
+            self.subscribe_checked(topic, lambda s, v, t=topic: self._lagged_input(t, s, v),
+                                   self.stamp_gate())
+            self.guard_publishers(topic, lambda count, t=topic: self.on_ambiguous(t, count))
+        for topic in self.spec.input_topics("trigger"):
+            self.subscribe_checked(topic, self._trigger, self.stamp_gate())
+
+    def _sample_input(self, topic, stamp, values):
+        if self.core is not None:
+            self.sync.put(topic, stamp, values)
+
+    def _lagged_input(self, topic, stamp, values):
+        if self.core is None or topic in self._ambiguous:
+            return
+        reason = self.core.check_lagged(topic, values)
+        if reason:
+            return self.refuse(topic, reason)
+        self.sampler.lagged(topic, stamp, values)
+
+    def _complete(self, stamp, values):
+        self.sampler.sample(stamp, values)
+
+    def _trigger(self, stamp, values):
+        if self.core is not None:
+            self._process(stamp, {}, {})
+
+    def on_late(self, topic, stamp):
+        """A sample input stamped at or before the last complete sample (dropped)."""
+        self.refuse(topic, "out of order")
+
+    def on_ambiguous(self, topic, count):
+        """More than one publisher on an input that must have one: its values are not used."""
+
+    # ---------------------------------------------------------- samples
+    def _process(self, stamp, values, lagged):
+        started = time.monotonic()
+        if not self._first_sample:
+            self.first_sample()
+        self.stats.arrival(started)
+        self.watchdog.feed(stamp)
+        outputs = self.step(stamp, {**values, **lagged})
+        self.publish_outputs(stamp, outputs)
+        self.stats.done(started)
+        self._report_health()
+
+    def step(self, stamp, inputs) -> dict:
+        """The core's step (actuators wrap it)."""
+        return self.core.step(stamp, inputs)
+
+    def publish_outputs(self, stamp, outputs: dict):
+        """Encode and publish every output topic of a sample."""
+        for topic, values in outputs.items():
+            self._publishers_by_topic[topic].publish(self._codecs[topic].encode(stamp, values))
+
+    def _report_health(self):
+        state = self.health()
+        if self._last_health is None or state[0] != self._last_health[0]:
+            self.log_health_change(*state)
+        self._last_health = state
 
 
-def main(node_class, args=None):
-    """Run ``node_class`` until Ctrl-C, SIGTERM or the node's own ``finished`` flag."""
-    rclpy.init(args=args)
-    node = None
-    try:
-        executor = _executor()
-        node = node_class()
-        executor.add_node(node)
-        while rclpy.ok() and not getattr(node, "finished", False):
-            executor.spin_once(timeout_sec=0.1)
-        code = getattr(node, "exit_code", 0)
-    except (ConfigurationError, MapError, ParameterError) as exc:
-        print(f"[{node_class.__name__}] configuration error: {exc}", file=sys.stderr)
-        code = 2
-    except (KeyboardInterrupt, ExternalShutdownException):
-        code = 0
-    finally:
-        if node is not None:
-            try:
-                node.on_shutdown()
-            except AttributeError:
-                pass
-            node.destroy_node()
-        rclpy.try_shutdown()
-    sys.exit(code)
+class ThrottleNode(CoreNode, Node):
+    """A plain (unmanaged) node of the graph around its core."""
+
+    def __init__(self, param_files=(), **kwargs):
+        Node.__init__(self, self.NODE, start_parameter_services=False, **kwargs)
+        CoreNode.__init__(self, param_files)
+        self.build_core()
+        self._started = True

@@ -1,251 +1,329 @@
-"""Engine/dynamometer plant simulator node: the graph's clock source.
+"""Engine/dynamometer plant simulator node: the graph's clock source and its throttle driver.
 
 Publishes every sample k (stamp ``t_k``): ``engine/speed``,
 ``engine/throttle_position``, ``engine/manifold_pressure``,
-``engine/manifold_temperature``, ``engine/throttle_air_flow`` (noisy sensors)
-and ``engine/ground_truth`` (noise-free state); in lock-step mode also
-``/clock``.  Subscribes to ``throttle/command`` (plate angle for sample k).
+``engine/manifold_temperature``, ``engine/throttle_air_flow`` (noisy
+sensors) and ``engine/ground_truth`` (noise-free state, for analysis: no
+controller reads it); in lock-step also ``/clock``.  Subscribes to
+``throttle/command``, as the throttle body's driver would: a command is taken
+only if its stamp lies within ``[now - timeout, now + tolerance]``, is newer
+than the last one, and is reachable at the stepper's rate
+(:class:`throttle_core.actuator.ThrottleDriver`); with no valid command for
+``watchdog.timeout_periods``, or with a second publisher on the command
+topic (latched until re-activation), the plate springs closed (limp-home).
 
-Lock-step (``lockstep: true``, sim time): sample k+1 is computed only when the
-command stamped ``t_k`` has arrived, so runs are deterministic and as fast as
-the graph allows; if it does not come within ``lockstep_timeout_s`` the plate
-goes to its closed stop for that sample (the throttle body's return spring)
-and the fault is reported.  Real time (``lockstep: false``): a steady timer
-samples every ``sample_period_s``; the command of the previous sample is
-applied over the period, and with no command for ``watchdog.timeout_periods``
-periods the plate springs closed (the throttle body's limp-home).
+A ROS 2 lifecycle node standing for the engine interface: configure builds
+the engine, activate starts sampling once the graph is ready, deactivate
+stops it.  The start gate waits until every node of ``start_nodes`` reports
+``ready`` on ``/diagnostics`` (its inputs have publishers, its outputs have
+their subscribers matched, managed nodes are active) and this node's own
+outputs are matched: no sample is published into an unmatched reader, so no
+transient-local replay is needed.
 
-Parameters: the ``engine_plant`` schema of :mod:`throttle_core.schemas`
-(plant truth ``plant.*``, load ``load.*``, noise ``noise.*``, ``duration_s``,
-``seed``).  Diagnostics report the sensor-to-throttle latency (sample published
-to command received), missed commands and the achieved period.
+Timing follows ``use_sim_time`` (set once, in ``/**``): true is lock-step
+(deterministic): sample k+1 is computed only when the command for sample k
+has arrived or ``lockstep_timeout_s`` of wall time has passed (then the
+driver holds the last command, and springs closed after its timeout); false
+is real time: a steady-clock timer samples every ``sample_period_s``.  The run
+ends after ``duration_s`` (0: until stopped) and the process exits.
+
+Parameters: the ``engine_plant`` schema (``engine`` maps or teststand, plant
+truth ``plant.*``, load ``load.*``, noise ``noise.*``, faults ``fault.*``).
 """
 from __future__ import annotations
 
-import math
 import time
 
-from rclpy.clock import Clock, ClockType
-from rosgraph_msgs.msg import Clock as ClockMsg
 from diagnostic_msgs.msg import DiagnosticArray
-from sensor_msgs.msg import FluidPressure, JointState, Temperature
+from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 
-from throttle_core import config as cfg
+from throttle_core import registry
+from throttle_core.config import load_maps
+from throttle_core.maps import MapError
+from throttle_core.parameters import ParameterError
 from throttle_core.plant import samples_in
-from throttle_core.schemas import ENGINE_PLANT
-from throttle_core.sensors import SensorNoise, measure
-from throttle_core.units import rpm_to_rad_s
+from throttle_core.processors import EnginePlantCore
+from throttle_core.timing import ERROR, OK, STALE, WARN
 
 from . import interfaces as itf
-from .base import ThrottleNode, main as run_node
+from .base import ConfigurationError, NodeBase, transition
+from .process import main as run_main
 
+#: Longest wait for the graph before the first sample [s].
 STARTUP_TIMEOUT_S = 60.0
+SENSORS = ("engine/speed", "engine/throttle_position", "engine/manifold_pressure",
+           "engine/manifold_temperature", "engine/throttle_air_flow")
 
 
-class EnginePlantNode(ThrottleNode):
+class EnginePlantNode(NodeBase, LifecycleNode):
     """The plant, sampled every period; see the module docstring."""
 
-    def __init__(self, **kwargs):
-        super().__init__("engine_plant", ENGINE_PLANT, **kwargs)
-        p = self.params
-        self.maps = cfg.load_maps(p)
-        self.plant = cfg.build_plant(p, self.maps)
-        self.plant.reset(rpm_to_rad_s(p["initial_speed_rpm"]))
-        self.noise = SensorNoise(cfg.noise_sigmas(p), p["seed"])
-        self.h_ns = int(round(self.period_s * 1e9))
+    NODE = "engine_plant"
+
+    def __init__(self, param_files=(), **kwargs):
+        LifecycleNode.__init__(self, self.NODE, start_parameter_services=False, **kwargs)
+        self._setup(param_files)
+        try:
+            self.maps = load_maps(self.params)
+        except MapError as exc:
+            raise ConfigurationError(str(exc)) from None
+        self._started = True
+        self.core: EnginePlantCore | None = None
+        self.lifecycle_state = "unconfigured"
+        self._status = (STALE, "not configured")
+        self._codecs, self._publishers_by_topic = {}, {}
+        for topic in self.spec.outputs:
+            if topic == itf.CLOCK and not self.lockstep:
+                continue
+            self._codecs[topic] = itf.codec(topic)
+            self._publishers_by_topic[topic] = self.create_publisher(
+                self._codecs[topic].msg_class, topic, itf.topic_qos(topic))
+        self.subscribe_checked(itf.COMMAND, self._command_callback)
+        self.guard_publishers(itf.COMMAND, self._second_commander)
+        self.start_nodes = [n.strip() for n in self.params["start_nodes"].split(",") if n.strip()]
+        self._reports: dict = {}
+        self._diag_sub = None
+        self._gate_timer = self._sample_timer = None
+        self.create_timer(0.05, self._lockstep_watchdog, clock=self._wall)
+        self.running = False
         self.k = 0
-        self.finished = False
-        self.exit_code = 0
-        self.closed_plate = self.plant.plate_range[0]
-        self.command = float(self.plant.plate[0])
-        self.command_stamp: int | None = None
         self.missed = 0
-        self._pubs = {
-            itf.SPEED: self.create_publisher(JointState, itf.SPEED, itf.DATA_QOS),
-            itf.THROTTLE_POSITION: self.create_publisher(JointState, itf.THROTTLE_POSITION, itf.DATA_QOS),
-            itf.MANIFOLD_PRESSURE: self.create_publisher(FluidPressure, itf.MANIFOLD_PRESSURE, itf.DATA_QOS),
-            itf.MANIFOLD_TEMPERATURE: self.create_publisher(Temperature, itf.MANIFOLD_TEMPERATURE, itf.DATA_QOS),
-            itf.AIR_FLOW: self.create_publisher(JointState, itf.AIR_FLOW, itf.DATA_QOS),
-            itf.GROUND_TRUTH: self.create_publisher(JointState, itf.GROUND_TRUTH, itf.DATA_QOS),
-        }
-        self.create_subscription(JointState, itf.COMMAND, self.command_callback, itf.DATA_QOS)
-        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._sample_stamp: int | None = None
         self._previous_stamp: int | None = None
-        self._silent = 0
-        self._started = False
+        self._sample_wall = 0.0
+        self._answered = True
         self._waiting_since = time.monotonic()
-        if p["lockstep"]:
-            self._clock_pub = self.create_publisher(ClockMsg, itf.CLOCK, itf.CLOCK_QOS)
-            self.create_timer(0.05, self.lockstep_watchdog_callback, clock=self._steady)
-        self._waiting_for = {n.strip() for n in p["start_nodes"].split(",") if n.strip()}
-        self._ready: set = set()
-        if self._waiting_for:
-            self.create_subscription(DiagnosticArray, itf.DIAGNOSTICS, self.diagnostics_callback,
-                                     itf.DIAGNOSTICS_QOS)
-        self._start_timer = self.create_timer(0.02, self.start_callback, clock=self._steady)
-        self.set_health("OK", "waiting for the graph")
 
-    # ---------------------------------------------------------- samples
-    def stamp_ns(self) -> int:
-        if self.params["lockstep"]:
-            return self.k * self.h_ns
-        return self.get_clock().now().nanoseconds
+    # ---------------------------------------------------------- lifecycle
+    @transition
+    def on_configure(self, state):
+        """Validate the parameters and build the engine, its sensors and driver."""
+        try:
+            self.params = self.schema.validate({}, base=self.params)
+            self.core = EnginePlantCore(self.params, None, self.maps)
+        except (ParameterError, ValueError, MapError) as exc:
+            self.get_logger().error(f"configure refused: {exc}")
+            return TransitionCallbackReturn.FAILURE
+        self.samples = samples_in(self.params["duration_s"], self.period_s) \
+            if self.params["duration_s"] > 0 else None
+        self.lifecycle_state = "inactive"
+        self._status = (OK, "configured")
+        return TransitionCallbackReturn.SUCCESS
 
-    def publish_sample(self):
-        """Measure and publish sample k (and /clock in lock-step)."""
-        stamp = self.stamp_ns()
-        self._sample_stamp = stamp
-        self._sample_wall = time.monotonic()
-        self.stats.arrival(self._sample_wall)
-        if self.params["lockstep"]:
-            self._clock_pub.publish(ClockMsg(clock=itf.ns_to_stamp(stamp)))
-        truth = self.plant.truth()
-        meas = measure(truth, self.noise.sample(), self.params["plant.temperature_k"])
-        fault = self.active_fault()
-        if fault == "nan_speed":
-            meas["speed"] = meas["speed"] * float("nan")
-        elif fault == "pressure_out_of_range":
-            meas["pressure"] = meas["pressure"] * 0.0 + 3.0e5
-        # out of order: the sensors repeat the previous sample's stamp
-        sensor_stamp = self._previous_stamp if fault == "out_of_order_stamps" and \
-            self._previous_stamp is not None else stamp
-        self._previous_stamp = stamp
-        header_stamp = itf.ns_to_stamp(sensor_stamp)
-        speed = itf.joint(sensor_stamp, itf.CRANKSHAFT, velocity=meas["speed"][0])
-        plate = itf.joint(sensor_stamp, itf.THROTTLE_PLATE, position=meas["plate"][0])
-        pressure = FluidPressure(fluid_pressure=float(meas["pressure"][0]),
-                                 variance=self.params["noise.pressure_pa"] ** 2)
-        pressure.header.stamp = header_stamp
-        temperature = Temperature(temperature=float(meas["temperature"][0]) - 273.15,
-                                  variance=self.params["noise.temperature_k"] ** 2)
-        temperature.header.stamp = header_stamp
-        flow = itf.signals(sensor_stamp, itf.AIR_FLOW_SIGNALS, [meas["flow_in"][0]])
-        values = [truth["speed"][0], truth["air_mass"][0], truth["pressure"][0], truth["plate"][0],
-                  truth["torque_delayed"][0], truth["torque_now"][0], truth["load"][0],
-                  truth["flow_in"][0], truth["flow_out"][0], truth["delay"][0], self.command,
-                  float(fault != "none")]
-        ground = itf.signals(stamp, itf.GROUND_TRUTH_SIGNALS, values)
-        sensors = () if fault == "stale_sensors" else (
-            (itf.SPEED, speed), (itf.THROTTLE_POSITION, plate), (itf.MANIFOLD_PRESSURE, pressure),
-            (itf.MANIFOLD_TEMPERATURE, temperature), (itf.AIR_FLOW, flow))
-        for topic, msg in (*sensors, (itf.GROUND_TRUTH, ground)):
-            self._pubs[topic].publish(msg)
+    @transition
+    def on_activate(self, state):
+        """Start sampling once the graph is ready (the start gate)."""
+        self.lifecycle_state = "active"
+        self.core.driver.clear()
+        if self.start_nodes and self._diag_sub is None and self.k == 0:
+            self._diag_sub = self.create_subscription(DiagnosticArray, itf.DIAGNOSTICS,
+                                                      self._diagnostics_callback,
+                                                      itf.topic_qos(itf.DIAGNOSTICS))
+        self._waiting_since = time.monotonic()
+        self._status = (WARN, "waiting for the graph")
+        self._gate_timer = self.create_timer(0.02, self._gate_callback, clock=self._wall)
+        return TransitionCallbackReturn.SUCCESS
 
-    def active_fault(self) -> str:
-        """The injected sensor fault at this sample ('none' outside its window)."""
-        kind = self.params["fault.kind"]
-        t = self.k * self.period_s
-        start = self.params["fault.start_s"]
-        if kind != "none" and start <= t < start + self.params["fault.duration_s"]:
-            return kind
-        return "none"
+    @transition
+    def on_deactivate(self, state):
+        """Stop sampling (the engine keeps its state)."""
+        self._stop_timers()
+        self.running = False
+        self.lifecycle_state = "inactive"
+        self._status = (WARN, "inactive: not sampling")
+        return TransitionCallbackReturn.SUCCESS
 
-    def advance(self, plate_command: float):
-        """Integrate one period holding ``plate_command``; finish at ``duration_s``."""
-        if not math.isfinite(plate_command):
-            plate_command = self.closed_plate
-        self.command = plate_command
-        self.plant.step(plate_command)
-        self.k += 1
-        duration = self.params["duration_s"]
-        if duration > 0.0 and self.k >= samples_in(duration, self.period_s):
-            self.finished = True
-            self.get_logger().info(f"run complete: {self.k} samples, {self.missed} missed commands")
+    @transition
+    def on_cleanup(self, state):
+        """Drop the engine."""
+        self.core = None
+        self.lifecycle_state = "unconfigured"
+        return TransitionCallbackReturn.SUCCESS
 
-    # --------------------------------------------------------- lock-step
-    def diagnostics_callback(self, msg: DiagnosticArray):
+    @transition
+    def on_shutdown(self, state):
+        """Stop sampling for good."""
+        self._stop_timers()
+        self.running = False
+        self.lifecycle_state = "finalized"
+        return TransitionCallbackReturn.SUCCESS
+
+    def _stop_timers(self):
+        for timer in (self._gate_timer, self._sample_timer):
+            if timer is not None:
+                timer.cancel()
+                self.destroy_timer(timer)
+        self._gate_timer = self._sample_timer = None
+
+    # ---------------------------------------------------------- start gate
+    def _diagnostics_callback(self, msg: DiagnosticArray):
         namespace = self.get_namespace().rstrip("/")
         for status in msg.status:
             ns, _, name = status.name.rpartition("/")
-            if ns == namespace and name in self._waiting_for and any(
-                    kv.key == "inputs_connected" and kv.value == "True" for kv in status.values):
-                self._ready.add(name)
+            if ns == namespace and name in self.start_nodes:
+                self._reports[name] = {kv.key: kv.value for kv in status.values}
 
-    def start_callback(self):
-        """Start sampling once every node of ``start_nodes`` has its inputs connected.
+    def gate_missing(self) -> list[str]:
+        """What the first sample still waits for (empty: ready)."""
+        names = set(self.start_nodes) | {self.NODE}
+        missing = []
+        for name in self.start_nodes:
+            report = self._reports.get(name)
+            if report is None or report.get("ready") != "True":
+                missing.append(f"{name} not ready")
+                continue
+            for topic in registry.NODES[name].outputs:
+                key = f"matched.{topic}"
+                need = len(registry.subscribers(topic, names))
+                if key in report and int(report[key]) < need:
+                    missing.append(f"{name}: {topic} matched {report[key]} of {need}")
+        for topic, pub in self._publishers_by_topic.items():
+            need = len(self.start_nodes) + 1 if topic == itf.CLOCK else \
+                len(registry.subscribers(topic, names))
+            if pub.get_subscription_count() < need:
+                missing.append(f"{topic} matched {pub.get_subscription_count()} of {need}")
+        return missing
 
-        Each node reports on /diagnostics when all its input topics have a
-        publisher; waiting for that (or the start-up timeout) means no node
-        misses the start of a run while DDS discovery catches up.
-        """
-        missing = self._waiting_for - self._ready
-        ready = not missing and (not self._waiting_for or self.count_publishers(itf.COMMAND) > 0)
-        if not ready and time.monotonic() - self._waiting_since < STARTUP_TIMEOUT_S:
+    def _gate_callback(self):
+        missing = self.gate_missing() if self.start_nodes else []
+        waited = time.monotonic() - self._waiting_since
+        if missing and waited < STARTUP_TIMEOUT_S:
             return
-        if not ready:
-            self.set_health("WARN", f"starting before {sorted(missing)} reported ready")
+        self._gate_timer.cancel()
+        self.destroy_timer(self._gate_timer)
+        self._gate_timer = None
+        if self._diag_sub is not None:
+            self.destroy_subscription(self._diag_sub)
+            self._diag_sub = None
+        if missing:
+            self._status = (WARN, f"started before the graph was ready: {missing[:3]}")
+            self.get_logger().warning(self._status[1])
         else:
-            self.set_health("OK", "running")
-        self._start_timer.cancel()
-        self._started = True
-        self._waiting_since = time.monotonic()
-        if self.params["lockstep"]:
+            self._status = (OK, "running")
+        self.get_logger().info(f"running: {self.samples or 'unlimited'} samples "
+                               f"({'lock-step' if self.lockstep else 'real time'})")
+        self.running = True
+        self.core.start(self._now())
+        if self.lockstep:
             self.publish_sample()
         else:
-            self.create_timer(self.period_s, self.realtime_callback, clock=self._steady)
+            self._sample_timer = self.create_timer(self.period_s, self._realtime_callback,
+                                                   clock=self._wall)
 
-    def command_callback(self, msg: JointState):
-        stamp = itf.stamp_to_ns(msg.header.stamp)
-        value = itf.joint_value(msg, itf.THROTTLE_PLATE, "position")
-        if not self.params["lockstep"]:
-            if self.command_stamp is None or stamp > self.command_stamp:
-                self.command_stamp, self._latest_command = stamp, value
-                self.stats.done(self._sample_wall, time.monotonic() - self._sample_wall)
-            return
-        if self.finished or not self._started or stamp != self._sample_stamp:
-            return                          # an old or repeated command
-        self.stats.done(self._sample_wall, time.monotonic() - self._sample_wall)
-        self.advance(value)
-        self._waiting_since = time.monotonic()
-        if not self.finished:
-            self.publish_sample()
+    def _now(self) -> int:
+        if self.lockstep:
+            return self.k * self.core.h_ns
+        return self.get_clock().now().nanoseconds
 
-    def lockstep_watchdog_callback(self):
-        if self.finished or not self._started:
+    # ---------------------------------------------------------- samples
+    def publish_sample(self):
+        """Measure and publish sample k (and /clock in lock-step)."""
+        stamp = self._now()
+        if not self._first_sample:
+            self.first_sample()
+        self._sample_stamp = stamp
+        self._sample_wall = time.monotonic()
+        self._answered = False
+        self.stats.arrival(self._sample_wall)
+        if self.lockstep:
+            self._publish(itf.CLOCK, stamp, {})
+        outputs, action = self.core.sample(self.k * self.period_s)
+        sensor_stamp = stamp
+        if action == "repeat_stamp" and self._previous_stamp is not None:
+            sensor_stamp = self._previous_stamp
+        self._previous_stamp = stamp
+        if action != "silent":
+            for topic in SENSORS:
+                self._publish(topic, sensor_stamp, outputs[topic])
+        self._publish("engine/ground_truth", stamp, outputs["engine/ground_truth"])
+
+    def _publish(self, topic, stamp, values):
+        self._publishers_by_topic[topic].publish(self._codecs[topic].encode(stamp, values))
+
+    def _command_callback(self, stamp, values):
+        if self.core is None:
             return
-        limit = STARTUP_TIMEOUT_S if self.k == 0 else self.params["lockstep_timeout_s"]
-        if time.monotonic() - self._waiting_since > limit:
+        now = self._sample_stamp if (self.lockstep and self._sample_stamp is not None) \
+            else self.get_clock().now().nanoseconds
+        why = self.core.offer(stamp, values["plate_rad"], now)
+        if why:      # counted by the driver (diagnostics: refused.command)
+            self.get_logger().warning(f"refused a throttle command: {why}", throttle_duration_sec=1.0)
+            return
+        if stamp == self._sample_stamp and not self._answered:
+            self._answered = True
+            self.stats.done(self._sample_wall, time.monotonic() - self._sample_wall)
+            if self.lockstep and self.running:
+                self._advance()
+
+    def _advance(self):
+        """Integrate one period with the driver's command; the next sample or the end."""
+        if not self._answered:
             self.missed += 1
-            self.set_health("ERROR", f"no throttle command for sample {self.k} within {limit:.2f} s: "
-                                     "plate closed")
-            self.advance(self.closed_plate)
-            self._waiting_since = time.monotonic()
-            if not self.finished:
-                self.publish_sample()
-
-    # --------------------------------------------------------- real time
-    def realtime_callback(self):
-        if self.finished:
+        self.core.advance(self._sample_stamp if self.lockstep else self.get_clock().now().nanoseconds)
+        driver = self.core.driver
+        if driver.limp_home:
+            reason = driver.latched or "no valid throttle command within the timeout"
+            if self._status[0] != ERROR:
+                self.get_logger().error(f"limp-home, plate closed: {reason}")
+            self._status = (ERROR, f"limp-home, plate closed: {reason}")
+        elif self._status[0] == ERROR:
+            self._status = (OK, "throttle commands valid again")
+            self.get_logger().info(self._status[1])
+        self.k += 1
+        if self.samples is not None and self.k >= self.samples:
+            self.finished = True
+            self.running = False
+            self.get_logger().info(f"run complete: {self.k} samples, {self.missed} without a "
+                                   "command in time")
             return
-        if self._sample_stamp is not None:      # a sample is out: apply its command over the period
-            fresh = self.command_stamp is not None and self.command_stamp >= self._sample_stamp
-            if fresh:
-                if self._silent >= self.params["watchdog.timeout_periods"]:
-                    self.set_health("OK", "throttle commands resumed")
-                self._silent = 0
-                command = self._latest_command
-            else:
-                self.missed += 1
-                self._silent += 1
-                command = self.command
-                if self._silent >= self.params["watchdog.timeout_periods"]:
-                    command = self.closed_plate
-                    self.set_health("ERROR", f"no throttle command for {self._silent} periods: plate closed")
-            self.advance(command)
+        self._waiting_since = time.monotonic()
+        if self.lockstep:
+            self.publish_sample()
+
+    def _lockstep_watchdog(self):
+        if not (self.lockstep and self.running) or self._answered:
+            return
+        if time.monotonic() - self._sample_wall > self.params["lockstep_timeout_s"]:
+            self.get_logger().error(f"no throttle command for sample {self.k} within "
+                                    f"{self.params['lockstep_timeout_s']:.2f} s",
+                                    throttle_duration_sec=1.0)
+            self._advance()
+
+    def _realtime_callback(self):
+        if not self.running:
+            return
+        if self._sample_stamp is not None:
+            self._advance()
             if self.finished:
                 return
         self.publish_sample()
 
+    def _second_commander(self, count):
+        if self.core is not None:
+            self.core.driver.latch(f"{count} publishers on throttle/command")
+
+    # ---------------------------------------------------------- diagnostics
+    def health(self):
+        """Running, waiting, or limp-home with the reason."""
+        return self._status
+
+    def is_ready(self) -> bool:
+        """The plant is the one that waits; it reports ready once sampling."""
+        return self.running
+
     def diagnostic_values(self) -> dict:
+        """Loop figures plus the driver's view of the commands."""
         values = super().diagnostic_values()
-        values["missed_commands"] = self.missed
-        values["sample"] = self.k
+        values.update(sample=self.k, missed_commands=self.missed, lifecycle=self.lifecycle_state)
+        if self.core is not None:
+            values["limp_home"] = self.core.driver.limp_home
+            values.update({f"refused.command: {k}": v for k, v in self.core.driver.rejected.items()})
         return values
 
 
 def main(args=None):
-    run_node(EnginePlantNode, args)
+    """``ros2 run throttle_nodes engine_plant``."""
+    run_main(EnginePlantNode, args)
 
 
 if __name__ == "__main__":

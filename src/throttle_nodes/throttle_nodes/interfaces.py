@@ -1,133 +1,67 @@
-"""The graph's topics: names, message types, QoS, signal layouts and conversions.
+"""The graph's topics as ROS messages: QoS profiles, and codecs between messages and signals.
 
-Standard messages only (common_interfaces), so any ROS 2 stack can read every
-topic without our packages:
+Topic names, types, layouts and QoS are declared once in
+:mod:`throttle_core.registry`; this module only turns them into rclpy objects.
+A :class:`Codec` encodes ``{signal: value}`` into a message that it allocates
+once and fills in place every sample, and decodes a received message into
+``(stamp_ns, {signal: value})``, refusing (with :class:`InvalidMessage`) one
+whose shape is wrong: names and values of unequal length, a missing signal,
+more than :data:`MAX_ITEMS` entries.  Nodes subscribe to serialised bytes and
+drop a message longer than :data:`MAX_BYTES` before deserialising it, so an
+oversized message costs nothing.
 
-* measurements and commands use the type that fits: ``sensor_msgs/JointState``
-  for the crankshaft (velocity, rad/s) and the throttle plate (position, rad),
-  ``sensor_msgs/FluidPressure`` (Pa) and ``sensor_msgs/Temperature`` (deg C, as
-  that message defines it), ``trajectory_msgs/JointTrajectory`` for the speed
-  reference with its preview;
-* signals with no standard type (controller internals, ground truth, air
-  flows) are *named signal vectors*: a ``sensor_msgs/JointState`` whose
-  ``name`` lists the signals, each name ending in its unit, and whose
-  ``position`` holds the values (``velocity``, ``effort`` empty).  It is the
-  stamped, self-describing float vector that common_interfaces offers.
-
-Every message is stamped with the sample time it belongs to (``header.stamp``
-= ``t_k``), so latency, delay compensation and analysis work from data alone.
-All names are relative (the graph runs under any namespace) except ``/clock``
-and ``/diagnostics``, which ROS fixes.
-
-QoS: every data topic is RELIABLE, KEEP_LAST(200), TRANSIENT_LOCAL.  Reliable
-because lock-step mode must not lose a sample; transient-local so a node or
-recorder that joins late still gets the start of a run (depth 200 = 2.4 s).
+Standard messages only (common_interfaces): any ROS 2 stack reads every topic
+without our packages.  Signals without a standard type are *named signal
+vectors*: a ``sensor_msgs/JointState`` whose ``name`` lists the signals (each
+ending in its unit) and whose ``position`` holds the values.
 """
 from __future__ import annotations
 
+import array
+import importlib
 import math
-from dataclasses import dataclass
 
+from builtin_interfaces.msg import Duration, Time
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from builtin_interfaces.msg import Time
-from sensor_msgs.msg import JointState
 
-DATA_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
-                      depth=200, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-#: /clock: reliable and transient-local like the data (a recorder that matches late still
-#: gets every tick); rclpy's own best-effort /clock subscriptions are compatible with it.
-CLOCK_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
-                       depth=200, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-DIAGNOSTICS_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
-                             history=HistoryPolicy.KEEP_LAST, depth=50,
-                             durability=DurabilityPolicy.VOLATILE)
+from throttle_core.registry import QOS, TOPICS
 
-# ------------------------------------------------------------------ topics
-SPEED = "engine/speed"
-THROTTLE_POSITION = "engine/throttle_position"
-MANIFOLD_PRESSURE = "engine/manifold_pressure"
-MANIFOLD_TEMPERATURE = "engine/manifold_temperature"
-AIR_FLOW = "engine/throttle_air_flow"
-GROUND_TRUTH = "engine/ground_truth"
-REFERENCE = "speed_reference"
-FILTERED = "sensor_filters/state"
-SPEED_STATE = "speed_surface/state"
-MANIFOLD_STATE = "manifold_surface/state"
-ESTIMATES = "adaptation/estimates"
-COMMAND = "throttle/command"
+#: Largest number of names, values or trajectory points a received message may hold.
+MAX_ITEMS = 256
+#: Largest serialised message accepted on any input [bytes] (a full preview is about 6 kB).
+MAX_BYTES = 16384
+
 CLOCK = "/clock"
 DIAGNOSTICS = "/diagnostics"
-
-CRANKSHAFT = "crankshaft"
-THROTTLE_PLATE = "throttle_plate"
-
-# ------------------------------------------------- named-signal layouts
-AIR_FLOW_SIGNALS = ("throttle_air_flow_kg_s",)
-GROUND_TRUTH_SIGNALS = ("speed_rad_s", "air_mass_kg", "manifold_pressure_pa", "plate_rad",
-                        "torque_delayed_nm", "torque_now_nm", "load_nm", "flow_in_kg_s",
-                        "flow_out_kg_s", "delay_s", "plate_command_rad", "fault_active")
-FILTERED_SIGNALS = ("speed_filtered_rad_s", "air_mass_kg", "manifold_pressure_pa",
-                    "manifold_temperature_k", "speed_measured_rad_s")
-SPEED_STATE_SIGNALS = ("s1_rad_s", "torque_des_nm", "mass_des_kg", "accel_used_rad_s2",
-                       "advance_s", "speed_ref_used_rad_s", "speed_des_rad_s", "accel_des_rad_s2",
-                       "ct_hat", "saturated")
-MANIFOLD_STATE_SIGNALS = ("s2_kg", "mass_des_filtered_kg", "mass_des_rate_kg_s",
-                          "flow_out_hat_kg_s", "flow_in_des_kg_s", "plate_des_rad",
-                          "plate_command_rad", "max_hat_kg_s", "saturated", "enabled")
-ESTIMATE_SIGNALS = ("ct_hat", "max_hat_kg_s", "mean_flow_in_des_kg_s")
+COMMAND = "throttle/command"
 
 
-@dataclass(frozen=True)
-class Topic:
-    """One row of the topic table in the docs."""
-
-    name: str
-    msg_type: str
-    fields: str
-    publisher: str
-    subscribers: str
-    rate: str = "83.3 Hz (every sample)"
-    qos: str = "reliable, keep-last 200, transient-local"
+class InvalidMessage(ValueError):
+    """A received message of the wrong shape (refused and counted, never processed)."""
 
 
-TOPICS = (
-    Topic(SPEED, "sensor_msgs/msg/JointState", "name=[crankshaft], velocity [rad/s] (measured, noisy)",
-          "engine_plant", "sensor_filters, speed_reference"),
-    Topic(THROTTLE_POSITION, "sensor_msgs/msg/JointState", "name=[throttle_plate], position [rad]",
-          "engine_plant", "manifold_surface"),
-    Topic(MANIFOLD_PRESSURE, "sensor_msgs/msg/FluidPressure", "fluid_pressure [Pa], variance [Pa^2]",
-          "engine_plant", "sensor_filters"),
-    Topic(MANIFOLD_TEMPERATURE, "sensor_msgs/msg/Temperature", "temperature [deg C], variance",
-          "engine_plant", "sensor_filters"),
-    Topic(AIR_FLOW, "sensor_msgs/msg/JointState", "named signals: " + ", ".join(AIR_FLOW_SIGNALS),
-          "engine_plant", "(analysis)"),
-    Topic(GROUND_TRUTH, "sensor_msgs/msg/JointState",
-          "named signals: " + ", ".join(GROUND_TRUTH_SIGNALS), "engine_plant", "(analysis)"),
-    Topic(REFERENCE, "trajectory_msgs/msg/JointTrajectory",
-          "joint [crankshaft]; point i: time_from_start = i*h, velocities [w_des, rad/s], "
-          "accelerations [wdot_des, rad/s^2] (point 0 = now, the rest the preview)",
-          "speed_reference (or an external planner)", "speed_surface"),
-    Topic(FILTERED, "sensor_msgs/msg/JointState", "named signals: " + ", ".join(FILTERED_SIGNALS),
-          "sensor_filters", "speed_surface, manifold_surface"),
-    Topic(SPEED_STATE, "sensor_msgs/msg/JointState",
-          "named signals: " + ", ".join(SPEED_STATE_SIGNALS), "speed_surface",
-          "manifold_surface, adaptation"),
-    Topic(MANIFOLD_STATE, "sensor_msgs/msg/JointState",
-          "named signals: " + ", ".join(MANIFOLD_STATE_SIGNALS), "manifold_surface", "adaptation"),
-    Topic(ESTIMATES, "sensor_msgs/msg/JointState", "named signals: " + ", ".join(ESTIMATE_SIGNALS),
-          "adaptation", "speed_surface, manifold_surface"),
-    Topic(COMMAND, "sensor_msgs/msg/JointState",
-          "name=[throttle_plate], position [rad] (after the stepper)", "manifold_surface",
-          "engine_plant (or the real throttle driver)"),
-    Topic(CLOCK, "rosgraph_msgs/msg/Clock", "clock (sample time)", "engine_plant (lock-step only)",
-          "every node (use_sim_time)"),
-    Topic(DIAGNOSTICS, "diagnostic_msgs/msg/DiagnosticArray",
-          "one status per node: loop period, jitter, compute time, latency, missed deadlines, health",
-          "every node", "(monitoring)", rate="1 Hz", qos="reliable, keep-last 50, volatile"),
-)
+def qos_profile(kind: str, depth: int | None = None) -> QoSProfile:
+    """The rclpy profile of a QoS kind of :data:`throttle_core.registry.QOS`."""
+    reliability, durability, default_depth = QOS[kind]
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST, depth=default_depth if depth is None else depth,
+        reliability=ReliabilityPolicy.RELIABLE if reliability == "reliable"
+        else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if durability == "transient_local"
+        else DurabilityPolicy.VOLATILE)
 
 
-# ------------------------------------------------------------ conversions
+def topic_qos(topic: str) -> QoSProfile:
+    """The profile a topic of the graph is published and subscribed with."""
+    return qos_profile(TOPICS[topic].qos)
+
+
+def message_class(msg_type: str):
+    """``'sensor_msgs/msg/JointState'`` -> the rclpy message class."""
+    package, kind, name = msg_type.split("/")
+    return getattr(importlib.import_module(f"{package}.{kind}"), name)
+
+
 def ns_to_stamp(ns: int) -> Time:
     """Integer nanoseconds -> builtin_interfaces/Time."""
     return Time(sec=int(ns // 1_000_000_000), nanosec=int(ns % 1_000_000_000))
@@ -135,39 +69,182 @@ def ns_to_stamp(ns: int) -> Time:
 
 def stamp_to_ns(stamp) -> int:
     """builtin_interfaces/Time -> integer nanoseconds (exact, for matching samples)."""
-    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
-def signals(stamp_ns: int, names, values, frame_id: str = "") -> JointState:
-    """A named-signal vector (JointState with ``name`` and ``position``)."""
-    msg = JointState()
-    msg.header.stamp = ns_to_stamp(stamp_ns)
-    msg.header.frame_id = frame_id
-    msg.name = list(names)
-    msg.position = [float(v) for v in values]
-    return msg
+def _set_stamp(header, stamp_ns: int):
+    header.stamp.sec = stamp_ns // 1_000_000_000
+    header.stamp.nanosec = stamp_ns % 1_000_000_000
 
 
-def read_signals(msg: JointState) -> dict:
-    """Named-signal vector -> ``{name: value}``."""
-    return dict(zip(msg.name, msg.position))
+class Codec:
+    """Messages of one topic to and from ``{signal: value}``; see the module docstring."""
+
+    def __init__(self, topic: str):
+        self.topic = TOPICS[topic]
+        self.msg_class = message_class(self.topic.msg_type)
+        self.signals = self.topic.signals
+        self._msg = None
+
+    def encode(self, stamp_ns: int, values: dict):
+        """The topic's message for ``values`` stamped ``stamp_ns`` (filled in place)."""
+        raise NotImplementedError
+
+    def decode(self, msg) -> tuple[int, dict]:
+        """``(stamp_ns, values)`` of a received message, or :class:`InvalidMessage`."""
+        raise NotImplementedError
 
 
-def joint(stamp_ns: int, name: str, position=None, velocity=None) -> JointState:
-    """A one-joint JointState (a measurement or a command)."""
-    msg = JointState()
-    msg.header.stamp = ns_to_stamp(stamp_ns)
-    msg.name = [name]
-    if position is not None:
-        msg.position = [float(position)]
-    if velocity is not None:
-        msg.velocity = [float(velocity)]
-    return msg
+class SignalsCodec(Codec):
+    """A named-signal vector: JointState ``name`` = signals, ``position`` = values."""
+
+    def encode(self, stamp_ns, values):
+        msg = self._msg
+        if msg is None:
+            msg = self._msg = self.msg_class()
+            msg.name = list(self.signals)
+        _set_stamp(msg.header, stamp_ns)
+        msg.position = array.array("d", [float(values[s]) for s in self.signals])
+        return msg
+
+    def decode(self, msg):
+        names, position = msg.name, msg.position
+        if len(names) != len(position) or len(names) > MAX_ITEMS:
+            raise InvalidMessage(f"{len(names)} names and {len(position)} values")
+        values = dict(zip(names, position))
+        for s in self.signals:
+            if s not in values:
+                raise InvalidMessage(f"no signal '{s}'")
+        return stamp_to_ns(msg.header.stamp), values
 
 
-def joint_value(msg: JointState, name: str, field: str) -> float:
-    """The ``field`` ('position' or 'velocity') of joint ``name``; NaN if absent."""
-    try:
-        return float(getattr(msg, field)[list(msg.name).index(name)])
-    except (ValueError, IndexError):
-        return math.nan
+class JointCodec(Codec):
+    """One joint of a JointState: its velocity or its position."""
+
+    def __init__(self, topic):
+        super().__init__(topic)
+        self.field = "velocity" if self.topic.layout == "joint_velocity" else "position"
+        self.signal = self.signals[0]
+
+    def encode(self, stamp_ns, values):
+        msg = self._msg
+        if msg is None:
+            msg = self._msg = self.msg_class()
+            msg.name = [self.topic.joint]
+        _set_stamp(msg.header, stamp_ns)
+        setattr(msg, self.field, array.array("d", [float(values[self.signal])]))
+        return msg
+
+    def decode(self, msg):
+        names, data = msg.name, getattr(msg, self.field)
+        if len(names) != len(data) or len(names) > MAX_ITEMS:
+            raise InvalidMessage(f"{len(names)} names and {len(data)} {self.field} values")
+        try:
+            value = data[list(names).index(self.topic.joint)]
+        except ValueError:
+            raise InvalidMessage(f"no joint '{self.topic.joint}'") from None
+        return stamp_to_ns(msg.header.stamp), {self.signal: value}
+
+
+class PressureCodec(Codec):
+    """sensor_msgs/FluidPressure [Pa]."""
+
+    def encode(self, stamp_ns, values):
+        msg = self._msg = self._msg or self.msg_class()
+        _set_stamp(msg.header, stamp_ns)
+        msg.fluid_pressure = float(values["pressure_pa"])
+        return msg
+
+    def decode(self, msg):
+        return stamp_to_ns(msg.header.stamp), {"pressure_pa": msg.fluid_pressure}
+
+
+class TemperatureCodec(Codec):
+    """sensor_msgs/Temperature: deg C in the message, K in the signal."""
+
+    def encode(self, stamp_ns, values):
+        msg = self._msg = self._msg or self.msg_class()
+        _set_stamp(msg.header, stamp_ns)
+        msg.temperature = float(values["temperature_k"]) - 273.15
+        return msg
+
+    def decode(self, msg):
+        return stamp_to_ns(msg.header.stamp), {"temperature_k": msg.temperature + 273.15}
+
+
+class TrajectoryCodec(Codec):
+    """trajectory_msgs/JointTrajectory: point i at ``i*h`` holds speed and acceleration.
+
+    Encoded from ``speed_rad_s``, ``accel_rad_s2`` and, when given, the preview
+    lists ``preview_offsets_s``, ``preview_speed_rad_s``, ``preview_accel_rad_s2``
+    (point 0 = now); decoded to the same.  A single point means no preview.
+    """
+
+    def encode(self, stamp_ns, values):
+        offsets = values.get("preview_offsets_s") or [0.0]
+        speeds = values.get("preview_speed_rad_s") or [values["speed_rad_s"]]
+        accels = values.get("preview_accel_rad_s2") or [values["accel_rad_s2"]]
+        msg = self._msg
+        if msg is None or len(msg.points) != len(offsets):
+            msg = self._msg = self.msg_class()
+            msg.joint_names = [self.topic.joint]
+            point_class = message_class("trajectory_msgs/msg/JointTrajectoryPoint")
+            for offset in offsets:
+                ns = int(round(offset * 1e9))
+                msg.points.append(point_class(
+                    velocities=[0.0], accelerations=[0.0],
+                    time_from_start=Duration(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)))
+        _set_stamp(msg.header, stamp_ns)
+        for point, w, a in zip(msg.points, speeds, accels):
+            point.velocities[0] = float(w)
+            point.accelerations[0] = float(a)
+        return msg
+
+    def decode(self, msg):
+        points = msg.points
+        if not points or len(points) > MAX_ITEMS:
+            raise InvalidMessage(f"{len(points)} trajectory points")
+        offsets, speeds, accels = [], [], []
+        for p in points:
+            if len(p.velocities) != 1 or len(p.accelerations) != 1:
+                raise InvalidMessage("each point needs one velocity and one acceleration")
+            offsets.append(p.time_from_start.sec + p.time_from_start.nanosec * 1e-9)
+            speeds.append(p.velocities[0])
+            accels.append(p.accelerations[0])
+        if offsets[0] != 0.0 or any(b <= a for a, b in zip(offsets, offsets[1:])):
+            raise InvalidMessage("point 0 must be now and the points strictly later in turn")
+        if len(msg.joint_names) != 1 or msg.joint_names[0] != self.topic.joint:
+            raise InvalidMessage(f"joint_names must be ['{self.topic.joint}']")
+        values = {"speed_rad_s": speeds[0], "accel_rad_s2": accels[0]}
+        if len(points) > 1:
+            values.update(preview_offsets_s=offsets, preview_speed_rad_s=speeds,
+                          preview_accel_rad_s2=accels)
+        return stamp_to_ns(msg.header.stamp), values
+
+
+class ClockCodec(Codec):
+    """rosgraph_msgs/Clock: the sample time."""
+
+    def encode(self, stamp_ns, values):
+        msg = self._msg = self._msg or self.msg_class()
+        msg.clock.sec = stamp_ns // 1_000_000_000
+        msg.clock.nanosec = stamp_ns % 1_000_000_000
+        return msg
+
+    def decode(self, msg):
+        return stamp_to_ns(msg.clock), {}
+
+
+_CODECS = {"signals": SignalsCodec, "joint_velocity": JointCodec, "joint_position": JointCodec,
+           "pressure": PressureCodec, "temperature": TemperatureCodec,
+           "trajectory": TrajectoryCodec, "clock": ClockCodec}
+
+
+def codec(topic: str) -> Codec:
+    """A new codec for ``topic`` (each publisher owns one: it keeps its message)."""
+    return _CODECS[TOPICS[topic].layout](topic)
+
+
+def finite(*values) -> bool:
+    """True when every value is a finite number."""
+    return all(math.isfinite(v) for v in values)

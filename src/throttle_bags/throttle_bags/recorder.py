@@ -1,0 +1,165 @@
+"""Recorder node: every topic of the graph into a rosbag2 bag (MCAP, split, crash-tolerant).
+
+At start it subscribes to every topic of the graph's table (the registry:
+known types and QoS, so nothing of a short run is missed while discovery
+catches up); then every ``discovery_period_s`` it looks for other topics
+(under the node's namespace, plus ``/clock`` and ``/diagnostics``; or exactly
+``topics``, a comma-separated list) and subscribes to each new one with a QoS
+compatible with its publishers, as ``ros2 bag record`` does
+(:func:`throttle_bags.bagio.compatible_qos`).  Messages are stored serialised
+as they arrive (no deserialisation), stamped with the receive time of the
+node's clock (sim time under ``use_sim_time``), with the publishers' QoS in
+the metadata.
+
+The bag (:class:`throttle_bags.bagio.BagWriter`) is one folder with one
+``metadata.yaml`` and a new file every ``split_duration_s``; SIGINT/SIGTERM
+close it completely; a SIGKILL loses at most the last second of the open file.
+
+Parameters: the ``recorder`` schema (``bag_path``: absolute, or relative to
+``$THROTTLE_BAG_DIR``, else ``$ROS_HOME/throttle_bags``; empty: a new
+``throttle_<date>_<time>`` there).
+"""
+from __future__ import annotations
+
+import os
+import time
+from pathlib import Path
+
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from throttle_core.registry import TOPICS
+from throttle_core.timing import ERROR, OK
+from throttle_nodes import interfaces as itf
+from throttle_nodes.base import ConfigurationError, NodeBase
+from throttle_nodes.process import main as run_main
+
+from .bagio import BagWriter, compatible_qos, message_class, qos as bag_qos
+
+#: Subscription depth: the recorder may fall this many messages behind before it loses any.
+RECORD_DEPTH = 1000
+
+
+def bag_folder(path: str) -> Path:
+    """Where a ``bag_path`` parameter puts the bag (see the module docstring)."""
+    base = os.environ.get("THROTTLE_BAG_DIR") or str(
+        Path(os.environ.get("ROS_HOME", Path.home() / ".ros")) / "throttle_bags")
+    if not path:
+        path = time.strftime("throttle_%Y%m%d_%H%M%S")
+    folder = Path(path).expanduser()
+    return folder if folder.is_absolute() else Path(base) / folder
+
+
+def offered_qos(profile: QoSProfile):
+    """An rclpy QoS profile as the bag's metadata records it."""
+    return bag_qos(profile.reliability == ReliabilityPolicy.RELIABLE,
+                   profile.durability == DurabilityPolicy.TRANSIENT_LOCAL, profile.depth,
+                   profile.history != HistoryPolicy.KEEP_ALL)
+
+
+class RecorderNode(NodeBase, Node):
+    """Records the graph into a bag; see the module docstring."""
+
+    NODE = "recorder"
+
+    def __init__(self, param_files=(), **kwargs):
+        Node.__init__(self, self.NODE, start_parameter_services=False, **kwargs)
+        self._setup(param_files)
+        self._started = True
+        p = self.params
+        self.wanted = {t.strip() for t in p["topics"].split(",") if t.strip()}
+        self.excluded = {t.strip() for t in p["exclude_topics"].split(",") if t.strip()}
+        self.subscriptions_by_topic: dict = {}
+        self.folder = bag_folder(p["bag_path"])
+        try:
+            self.bag = BagWriter(self.folder, p["storage"], int(p["split_duration_s"] * 1e9))
+        except (OSError, ValueError) as exc:
+            raise ConfigurationError(f"recorder: cannot write the bag {self.folder}: {exc}") from None
+        for name, topic in TOPICS.items():
+            self._subscribe_known(name, topic)
+        self.create_timer(p["discovery_period_s"], self.discovery_callback,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.discovery_callback()
+        self.get_logger().info(f"recording to {self.folder}")
+
+    def health(self):
+        """OK while recording."""
+        if self.bag is None:
+            return (ERROR, "bag closed")
+        return (OK, f"recording to {self.folder.name}")
+
+    def on_exit(self):
+        """Close the bag (before the node goes, so the last log line reaches /rosout)."""
+        if self.bag is not None:
+            self.bag.close()
+            self.get_logger().info(f"bag closed: {self.bag.count} messages in {self.folder}")
+            self.bag = None
+
+    # -------------------------------------------------------- discovery
+    def _in_graph(self, topic: str) -> bool:
+        if topic in self.excluded:
+            return False
+        if self.wanted:
+            return topic in self.wanted or topic.lstrip("/") in self.wanted
+        namespace = self.get_namespace().rstrip("/") + "/"
+        return topic.startswith(namespace) or topic in (itf.CLOCK, itf.DIAGNOSTICS)
+
+    def _subscribe_known(self, name, topic):
+        resolved = self.resolve_topic_name(name)
+        if not self._in_graph(resolved) or (name == itf.CLOCK and not self.lockstep):
+            return
+        offered = itf.topic_qos(name)
+        profile = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=RECORD_DEPTH,
+                             reliability=offered.reliability, durability=offered.durability)
+        self._subscribe(resolved, topic.msg_type, profile, [offered_qos(offered)])
+
+    def _subscribe(self, topic, type_name, profile, offered):
+        try:
+            cls = message_class(type_name)
+        except (ImportError, AttributeError, ValueError):
+            self.get_logger().warning(f"cannot record {topic}: unknown type {type_name}")
+            self.subscriptions_by_topic[topic] = None
+            return
+        self.bag.add_topic(topic, type_name, offered)
+        self.subscriptions_by_topic[topic] = self.create_subscription(
+            cls, topic, lambda data, t=topic: self.write_callback(t, data), profile, raw=True)
+
+    def discovery_callback(self):
+        """Subscribe to new topics of the graph with a QoS their publishers are compatible with."""
+        if self.bag is None:
+            return
+        for topic, types in self.get_topic_names_and_types():
+            if topic in self.subscriptions_by_topic or not self._in_graph(topic) or not types:
+                continue
+            publishers = self.get_publishers_info_by_topic(topic)
+            if not publishers:
+                continue
+            offered = [offered_qos(info.qos_profile) for info in publishers]
+            reliable, transient = compatible_qos(offered)
+            profile = QoSProfile(
+                history=HistoryPolicy.KEEP_LAST, depth=RECORD_DEPTH,
+                reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+                durability=DurabilityPolicy.TRANSIENT_LOCAL if transient else DurabilityPolicy.VOLATILE)
+            self._subscribe(topic, types[0], profile, offered)
+
+    def write_callback(self, topic: str, data: bytes):
+        """Store one serialised message at the node clock's receive time."""
+        if self.bag is not None:
+            self.bag.write(topic, self.get_clock().now().nanoseconds, data)
+
+    def diagnostic_values(self) -> dict:
+        """Messages, topics and the file being written."""
+        values = super().diagnostic_values()
+        if self.bag is not None:
+            values.update(messages=self.bag.count, topics=len(self.bag.topics), part=self.bag.part)
+        return values
+
+
+def main(args=None):
+    """``ros2 run throttle_bags recorder``."""
+    run_main(RecorderNode, args)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,141 @@
+"""Running nodes in a process: one node (``ros2 run``) or several on one executor (the container).
+
+:func:`main` is every executable's ``main``: it creates the node(s), applies
+the real-time settings (:mod:`.realtime`) of the highest-priority node, spins
+them on one EventsExecutor until SIGINT/SIGTERM or until a node says it has
+finished (the plant at the end of a scenario), then closes them in order
+(files first, then the nodes, then the context).  Signals are handled here,
+not by rclpy: a second signal while stopping is ignored, so repeated Ctrl-C
+never interrupts the close with a traceback.  A configuration error exits
+with status 2 and one line.
+
+``throttle_container`` (:func:`container_main`) is the composition: like a ROS
+component container it hosts several of the graph's nodes, named by
+``--nodes a,b,c``, in one process, on one executor.  The nodes stay separate
+classes with their own names, parameters and topics; only the process is
+shared (and the per-sample hops become in-process deliveries).
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import os
+import signal
+import sys
+
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.signals import SignalHandlerOptions
+from rclpy.utilities import remove_ros_args
+
+from throttle_core.maps import MapError
+from throttle_core.parameters import ParameterError
+from throttle_core.registry import NODES
+
+from . import realtime
+from .base import ConfigurationError, param_files_in
+
+
+def node_class(name: str):
+    """The rclpy node class of registry node ``name`` (a node of this package)."""
+    spec = NODES[name]
+    if spec.package != "throttle_nodes":
+        raise ValueError(f"{name} is a node of {spec.package}; the container hosts throttle_nodes'")
+    return getattr(importlib.import_module(spec.module), spec.node_class)
+
+
+def _executor():
+    """The executor named by ``$THROTTLE_EXECUTOR``: events (default) or single.
+
+    rclpy 7.1's EventsExecutor delivers a message to a callback several times
+    faster than the SingleThreadedExecutor (``benchmarks/graph_timing.py``).
+    """
+    kind = os.environ.get("THROTTLE_EXECUTOR", "events")
+    if kind == "events":
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor()
+    if kind != "single":
+        raise ConfigurationError(f"THROTTLE_EXECUTOR must be events or single, not {kind!r}")
+    return SingleThreadedExecutor()
+
+
+class _Stop:
+    """SIGINT/SIGTERM set a flag (the first one; later ones are ignored while stopping)."""
+
+    def __init__(self):
+        self.signal = None
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, self._handler)
+
+    def _handler(self, signum, _frame):
+        if self.signal is None:
+            self.signal = signum
+
+
+def run(classes, args=None) -> int:
+    """Create ``classes`` (node classes) in one process and spin them; return the exit status."""
+    args = list(sys.argv if args is None else args)
+    files = param_files_in(args)
+    stop = _Stop()
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    nodes = []
+    code = 0
+    executor = None
+    try:
+        executor = _executor()
+        for cls in classes:
+            node = cls(param_files=files)
+            nodes.append(node)
+            executor.add_node(node)
+        settings = max(nodes, key=lambda n: n.params.get("realtime.priority", 0)).params
+        report = realtime.apply(settings.get("realtime.priority", 0), settings.get("realtime.cpus", ""),
+                                settings.get("realtime.lock_memory", True))
+        if settings.get("realtime.priority", 0) > 0:
+            report["gc"] = realtime.freeze_gc()
+        for node in nodes:
+            node.realtime_report = report
+            node.get_logger().info("real-time: " + "; ".join(f"{k} {v}" for k, v in report.items()))
+        while stop.signal is None and not any(n.finished for n in nodes) and rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
+        code = max((n.exit_code for n in nodes), default=0)
+    except (ConfigurationError, MapError, ParameterError) as exc:
+        name = classes[len(nodes)].NODE if len(nodes) < len(classes) else "node"
+        lines = str(exc).splitlines() or [type(exc).__name__]
+        for line in lines:
+            print(f"[{name}] configuration error: {line}", file=sys.stderr)
+        code = 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        code = 0
+    finally:
+        for node in nodes:
+            node.on_exit()
+        for node in nodes:
+            if executor is not None:
+                executor.remove_node(node)
+            node.destroy_node()
+        if executor is not None:
+            executor.shutdown(timeout_sec=1.0)
+        rclpy.try_shutdown()
+    return code
+
+
+def main(cls, args=None):
+    """``main`` of a single-node executable."""
+    sys.exit(run([cls], args))
+
+
+def container_main(args=None):
+    """``throttle_container --nodes a,b,c [--ros-args ...]``: several nodes in one process."""
+    argv = list(sys.argv if args is None else args)
+    parser = argparse.ArgumentParser(prog="throttle_container", description=container_main.__doc__)
+    parser.add_argument("--nodes", required=True,
+                        help="comma-separated node names of the registry, e.g. "
+                             "sensor_filters,speed_reference,speed_surface")
+    ours = parser.parse_args(remove_ros_args(argv)[1:])
+    names = [n.strip() for n in ours.nodes.split(",") if n.strip()]
+    unknown = [n for n in names if n not in NODES or NODES[n].package != "throttle_nodes"]
+    if unknown or not names:
+        print(f"throttle_container: unknown node(s) {unknown}; known: {', '.join(NODES)}",
+              file=sys.stderr)
+        sys.exit(2)
+    sys.exit(run([node_class(n) for n in names], argv))

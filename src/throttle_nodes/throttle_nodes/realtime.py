@@ -1,0 +1,86 @@
+"""Real-time hygiene of a node process, opt-in: scheduler, CPU pinning, memory lock, GC.
+
+Following ros2_control's convention (the controller manager's
+``thread_priority``, ``cpu_affinity`` and ``lock_memory``): with
+``realtime.priority`` > 0 the process runs under ``SCHED_FIFO`` at that
+priority (the control chain above the recorder), is pinned to
+``realtime.cpus`` where given, locks its memory (``mlockall``) so no page
+fault stalls a sample, and freezes the garbage collector after start-up:
+everything allocated so far moves to a generation that is never scanned, and
+the cyclic collector runs only when the loop is idle
+(:func:`collect_when_idle`), never in the middle of a sample.
+
+Every step reports what it did or why it could not (not root, no RT budget,
+fewer CPUs than asked): :func:`apply` returns the lines, the nodes log them and
+put them on ``/diagnostics``.  With priority 0 nothing is changed.
+"""
+from __future__ import annotations
+
+import ctypes
+import ctypes.util
+import gc
+import os
+import time
+
+MCL_CURRENT, MCL_FUTURE = 1, 2
+
+
+def _cpus(text: str) -> set[int]:
+    return {int(c) for c in text.split(",") if c.strip()}
+
+
+def apply(priority: int, cpus: str = "", lock_memory: bool = True) -> dict:
+    """Apply the settings to this process; return ``{setting: what happened}``."""
+    report: dict = {}
+    if priority <= 0:
+        report["realtime"] = "off (realtime.priority 0)"
+        return report
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+        report["scheduler"] = f"SCHED_FIFO priority {priority}"
+    except PermissionError:
+        report["scheduler"] = "not applied: SCHED_FIFO needs root or CAP_SYS_NICE"
+    except OSError as exc:
+        report["scheduler"] = f"not applied: {exc.strerror} (is there an RT budget, " \
+                              "/proc/sys/kernel/sched_rt_runtime_us?)"
+    wanted = _cpus(cpus)
+    if wanted:
+        available = os.sched_getaffinity(0)
+        if not wanted <= available or len(available) < 2:
+            report["cpus"] = f"not applied: asked for {sorted(wanted)}, the machine has " \
+                             f"{sorted(available)}"
+        else:
+            os.sched_setaffinity(0, wanted)
+            report["cpus"] = f"pinned to {sorted(wanted)}"
+    if lock_memory:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
+        if libc.mlockall(MCL_CURRENT | MCL_FUTURE) == 0:
+            report["memory"] = "locked (mlockall)"
+        else:
+            report["memory"] = f"not locked: {os.strerror(ctypes.get_errno())} (RLIMIT_MEMLOCK?)"
+    return report
+
+
+def freeze_gc() -> str:
+    """After start-up: move every object to the permanent generation, stop automatic GC."""
+    gc.collect()
+    gc.freeze()
+    gc.disable()
+    return "garbage collector frozen after start-up; collects only when the loop is idle"
+
+
+class IdleCollector:
+    """Run the cyclic GC's youngest generation when the loop has been idle, never mid-sample."""
+
+    def __init__(self, min_interval_s: float = 1.0):
+        self.min_interval_s = min_interval_s
+        self._last = time.monotonic()
+        self.collections = 0
+
+    def __call__(self):
+        """Called between samples: collect if enough time has passed."""
+        now = time.monotonic()
+        if now - self._last >= self.min_interval_s:
+            gc.collect(0)
+            self._last = now
+            self.collections += 1
