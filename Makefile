@@ -1,17 +1,16 @@
-# The two commands of the README: `make run` and `make test`.  Each sets up
-# what it needs on a fresh machine (a virtual environment in .venv with the
-# pinned requirements, a colcon build of src/ into install/) and skips the
-# set-up when nothing changed.
+# The two commands of the README: `make run` and `make test`.  Each sets up what it needs on a
+# fresh machine (a virtual environment in .venv with the pinned requirements, a colcon build of
+# src/ into install/) and skips the set-up when nothing changed.
 PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
 SCENARIO ?= fig11_experiment_3hz
 # The venv and the colcon install, as `source install/setup.bash` would give.
 WITH_ENV := . $(VENV)/bin/activate && . install/setup.sh &&
-SOURCES := $(shell find src -name '*.py' -o -name 'package.xml' -o -name 'setup.cfg' -o -name '*.launch.py' 2>/dev/null) \
+SOURCES := $(shell find src -name '*.py' -o -name 'package.xml' -o -name 'setup.cfg' 2>/dev/null) \
            $(shell find config -type f 2>/dev/null)
 
-.PHONY: run test simulate benchmark figures clean
+.PHONY: run test simulate figures faults attacks benchmark timing montecarlo lint defaults clean
 
 $(VENV)/.installed: requirements.txt requirements-dev.txt
 	$(PYTHON) -m venv $(VENV)
@@ -25,17 +24,51 @@ install/.built: $(VENV)/.installed $(SOURCES)
 
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 
-## The default scenario through the real node graph (lock-step), recorded to a bag under
-## bags/, then its error table, metrics.json and figure computed from the bag.
+## The default scenario through the real node graph (lock-step, its own DDS domain), recorded to
+## a bag under bags/, then its error table, metrics.json and figure computed from the bag.
 run: install/.built
 	$(WITH_ENV) python -m throttle_bringup.run $(SCENARIO)
+
+## The test suite.
+test: install/.built
+	$(WITH_ENV) python -m pytest -q tests
 
 ## The same scenario through the offline simulator (no ROS), with the PI baseline beside it.
 simulate: install/.built
 	$(WITH_ENV) python -m throttle_core.run_scenario $(SCENARIO) --pi
 
-test: install/.built
-	$(WITH_ENV) python -m pytest -q tests
+## The paper's fourteen figures and report.md through the graph, into results/paper.
+figures: install/.built
+	$(WITH_ENV) python -m throttle_bringup.paper --out results/paper
+
+## The fault campaign, both groupings, into results/faults (the README's table).
+faults: install/.built
+	$(WITH_ENV) python -m throttle_bringup.faults --grouping isolated control \
+	    --markdown results/faults/faults.md --json results/faults/faults.json --out results/faults/runs
+
+## The attack campaign, into results/attacks (the README's table).
+attacks: install/.built
+	$(WITH_ENV) python -m throttle_bringup.attacks --markdown results/attacks/attacks.md \
+	    --json results/attacks/attacks.json
+
+## Accuracy of every controller, the graph's timing, offline speed (results/benchmarks).
+benchmark: install/.built
+	$(WITH_ENV) python benchmarks/run_all.py
+
+## The timing matrix: groupings x realtime option x load, 60 s each (results/timing).
+timing: install/.built
+	$(WITH_ENV) python benchmarks/graph_timing.py
+
+## 10,000 draws of plant truth (results/montecarlo).
+montecarlo: install/.built
+	$(WITH_ENV) python benchmarks/montecarlo.py
+
+lint: $(VENV)/.installed
+	$(VENV)/bin/ruff check .
+
+## Regenerate config/defaults.yaml from the schemas.
+defaults: $(VENV)/.installed
+	$(PY) tools/generate_defaults.py
 
 clean:
 	rm -rf build install log

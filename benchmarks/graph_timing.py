@@ -1,131 +1,251 @@
 #!/usr/bin/env python3
-"""Benchmark the node graph's timing: real time at 83.3 Hz, and lock-step speed.
+"""Timing of the node graph, side by side: groupings x realtime option x machine load.
 
-For each executor (rclpy 7.1: EventsExecutor, SingleThreadedExecutor,
-MultiThreadedExecutor) it runs the whole graph as separate processes, in real
-time for ``--duration`` seconds (the first executor) or ``--alt-duration`` (the
-others), then in lock-step for the scenario's 10 s.  From the recorded bag it
-reports, in one table measured in this one run:
+``python benchmarks/graph_timing.py [--seconds 60] [--groupings isolated,control,single]
+[--realtime off,on] [--load idle,busy] [--repeats 1] [--out results/timing]``
 
-* achieved sample rate and period jitter (engine/speed stamps, wall clock);
-* sensor-to-throttle latency per sample: the recorder's receive time of
-  ``throttle/command`` minus its stamp (the sample time), median / p99 / max;
-* missed deadlines: samples whose command arrived after the next sample was
-  due (latency > 12 ms), and samples with no command at all;
-* lock-step speed: simulated seconds per wall second of the sample loop
-  (first to last sample, start-up excluded) and of the whole run.
+Every combination runs the README's scenario through the real graph in real
+time for ``--seconds`` (``busy``: two processes beside it keep both cores
+busy), then every grouping runs it in lock-step.  Measured, from the plant's
+own figures (its final ``/diagnostics``, over the whole run) and the bag:
 
-Usage: ``python benchmarks/graph_timing.py [--duration 300] [--alt-duration 60]
-[--executors events,single,multi] [--json out.json]``
+* rate and period jitter of the samples, the longest gap between two;
+* sensor-to-throttle latency (the plant publishing sample k to the plant
+  receiving its command): median, p99, max, and the commands later than one
+  period;
+* actuator trips and engine stalls (a run that tripped is a false trip: no
+  fault was injected);
+* CPU per process, % of one core;
+* lock-step: simulated seconds per wall second of the whole run and of the
+  sample loop (first sample to the plant's exit).
+
+A benchmark, not a test: it prints and writes JSON and a markdown table
+(``timing.md``, which the README includes verbatim).  Combinations run in
+turn in one invocation, so they are compared on the same machine state;
+``--repeats`` runs the whole matrix that many times (medians are reported).
 """
+
 import argparse
 import json
-import os
+import multiprocessing
+import statistics
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
 
-from throttle_bags.reader import read_bag
+from throttle_bags.analysis import diagnostics_summary, outcome
+from throttle_bags.reader import aligned, read_bag
 from throttle_bringup.run import GraphRunner
-from throttle_core.metrics import latency_stats
 from throttle_core.report import table
 
 SCENARIO = "fig11_experiment_3hz"
+H = 0.012
 
 
-def _env(executor, domain):
-    return dict(os.environ, THROTTLE_EXECUTOR=executor, ROS_DOMAIN_ID=str(domain),
-                ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+def _burn(stop):
+    while not stop.is_set():
+        sum(i * i for i in range(10000))
 
 
-def realtime(executor, duration, folder, domain):
-    runner = GraphRunner(SCENARIO, lockstep=False, out=folder, env=_env(executor, domain),
-                         extra_params={"engine_plant": {"duration_s": float(duration)}})
-    result = runner.run(timeout_s=duration + 120)
-    if not result.ok:
-        raise RuntimeError("; ".join(result.failures))
-    data = read_bag(result.bag, topics={"engine/speed", "throttle/command", "manifold_surface/state"})
-    stamps = data["engine/speed"].stamp_ns
-    periods = np.diff(stamps) * 1e-9
-    cmd = data["throttle/command"]
-    # only the commands answering a sample (the watchdog's own commands are stamped "now")
-    answer = np.isin(cmd.stamp_ns, stamps)
-    latency = (cmd.receive_ns[answer] - cmd.stamp_ns[answer]) * 1e-9
-    lat = latency_stats(latency)
-    state = data["manifold_surface/state"]
-    during = state.stamp_ns <= stamps[-1]          # the watchdog trips once the plant stops: not counted
-    enabled = state["enabled"][during] > 0.5
-    first_on = int(np.argmax(enabled)) if enabled.any() else enabled.size
-    trips = int(np.sum(np.diff(enabled[first_on:].astype(int)) < 0))
-    return {"executor": executor, "mode": "real time", "seconds": duration,
-            "rate_hz": 1.0 / float(np.mean(periods)), "jitter_ms": float(np.std(periods) * 1e3),
-            "period_p99_ms": float(np.percentile(periods, 99) * 1e3),
-            "latency_median_ms": lat["median_ms"], "latency_p99_ms": lat["p99_ms"],
-            "latency_max_ms": lat["max_ms"],
-            "missed_deadlines": int(np.sum(latency > 0.012)),
-            "missing_commands": int(stamps.size - np.unique(cmd.stamp_ns[answer]).size),
-            "actuator_trips": trips,
-            "cpu_percent": {name: 100.0 * cpu / result.wall_s for name, cpu in result.cpu_s.items()}}
+class Load:
+    """``count`` busy-looping processes for the duration of a ``with`` block."""
+
+    def __init__(self, count: int):
+        self.count = count
+
+    def __enter__(self):
+        self.stop = multiprocessing.Event()
+        self.procs = [
+            multiprocessing.Process(target=_burn, args=(self.stop,)) for _ in range(self.count)
+        ]
+        for p in self.procs:
+            p.start()
+        return self
+
+    def __exit__(self, *exc):
+        self.stop.set()
+        for p in self.procs:
+            p.join()
 
 
-def lockstep(executor, folder, domain):
-    runner = GraphRunner(SCENARIO, lockstep=True, out=folder, env=_env(executor, domain))
-    result = runner.run(timeout_s=600)
-    if not result.ok:
-        raise RuntimeError("; ".join(result.failures))
-    data = read_bag(result.bag, topics={"engine/speed", "throttle/command"})
-    simulated = len(data["engine/speed"]) * 0.012
-    loop = _loop_seconds(Path(folder) / "logs" / "engine_plant.log")
-    return {"executor": executor, "mode": "lock-step", "seconds": simulated,
-            "x_real_time_run": simulated / result.wall_s, "x_real_time_loop": simulated / loop,
-            "samples": len(data["engine/speed"]), "wall_s": result.wall_s, "loop_s": loop,
-            "commands": len(data["throttle/command"])}
+def realtime_run(grouping, realtime, busy, seconds, folder) -> dict:
+    """One real-time run; its figures."""
+    runner = GraphRunner(
+        SCENARIO,
+        lockstep=False,
+        grouping=grouping,
+        realtime=realtime,
+        out=folder,
+        extra_params={"engine_plant": {"duration_s": float(seconds)}},
+    )
+    with Load(2 if busy else 0):
+        result = runner.run(timeout_s=seconds + 120)
+    data = read_bag(result.bag)
+    stamps = data["engine/ground_truth"].stamp_ns
+    gaps = np.diff(stamps) * 1e-9
+    plant = diagnostics_summary(data).get("engine_plant", {})
+    health = outcome(aligned(data), "sliding")
+    cpu = {name: 100.0 * s / result.wall_s for name, s in result.cpu_s.items()}
+    return {
+        "grouping": grouping,
+        "realtime": "on" if realtime else "off",
+        "load": "busy" if busy else "idle",
+        "seconds": seconds,
+        "ok": result.ok,
+        "rate_hz": 1.0 / float(np.mean(gaps)),
+        "jitter_ms": float(np.std(gaps) * 1e3),
+        "longest_gap_ms": float(gaps.max() * 1e3),
+        "latency_median_ms": float(plant.get("latency_median_ms", "nan")),
+        "latency_p99_ms": float(plant.get("latency_p99_ms", "nan")),
+        "latency_max_ms": float(plant.get("latency_max_ms", "nan")),
+        "late": int(plant.get("late", -1)),
+        "samples": int(stamps.size),
+        "trips": health["trips"],
+        "stalled_s": health["stalled_s"],
+        "actuator": diagnostics_summary(data).get("manifold_surface", {}).get("message", ""),
+        "cpu_percent": cpu,
+        "realtime_applied": _realtime_report(data),
+    }
 
 
-def _loop_seconds(log: Path) -> float:
-    """Wall time of the sample loop: the plant's "running" to "run complete" log lines."""
-    times = {}
-    for line in log.read_text().splitlines():
-        for key in ("health OK: running", "run complete"):
-            if key in line:
-                times[key] = float(line.split("[")[2].split("]")[0])
-    return times["run complete"] - times["health OK: running"]
+def _realtime_report(data) -> dict:
+    diag = diagnostics_summary(data).get("engine_plant", {})
+    return {k: v for k, v in diag.items() if k.startswith("realtime.")}
 
 
-def main():
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--duration", type=float, default=300.0)
-    parser.add_argument("--alt-duration", type=float, default=60.0)
-    parser.add_argument("--executors", default="events,single,multi")
-    parser.add_argument("--json", type=Path)
-    args = parser.parse_args()
-    rows = []
-    with tempfile.TemporaryDirectory() as tmp:
-        for i, executor in enumerate(args.executors.split(",")):
-            duration = args.duration if i == 0 else args.alt_duration
-            print(f"{executor}: real time for {duration:.0f} s ...", flush=True)
-            rows.append(realtime(executor, duration, Path(tmp) / f"rt_{executor}", 60 + 2 * i))
-            print(f"{executor}: lock-step ...", flush=True)
-            rows.append(lockstep(executor, Path(tmp) / f"ls_{executor}", 61 + 2 * i))
-    print(table([r for r in rows if r["mode"] == "real time"],
-                [("executor", "executor"), ("seconds", "s"), ("rate_hz", "rate [Hz]"),
-                 ("jitter_ms", "jitter [ms]"), ("latency_median_ms", "latency median [ms]"),
-                 ("latency_p99_ms", "p99 [ms]"), ("latency_max_ms", "max [ms]"),
-                 ("missed_deadlines", "missed"), ("missing_commands", "no command"),
-                 ("actuator_trips", "trips")]))
-    print()
-    print(table([r for r in rows if r["mode"] == "lock-step"],
-                [("executor", "executor"), ("seconds", "simulated [s]"), ("wall_s", "wall [s]"),
-                 ("x_real_time_run", "x real time (whole run)"),
-                 ("x_real_time_loop", "x real time (sample loop)")]))
+def lockstep_run(grouping, folder) -> dict:
+    """One lock-step run of the scenario's 10 s; its speed."""
+    result = GraphRunner(SCENARIO, grouping=grouping, out=folder).run(timeout_s=600)
+    return {
+        "grouping": grouping,
+        "ok": result.ok,
+        "simulated_s": 10.0,
+        "wall_s": result.wall_s,
+        "loop_s": result.loop_s,
+        "x_real_time_run": 10.0 / result.wall_s,
+        "x_real_time_loop": 10.0 / result.loop_s if result.loop_s else float("nan"),
+    }
+
+
+def _median_rows(rows, keys):
+    out = []
+    groups: dict = {}
     for r in rows:
-        if r["mode"] == "real time":
-            print(f"CPU per node ({r['executor']}, % of one core over the run): " + ", ".join(
-                f"{name} {pct:.0f}" for name, pct in sorted(r["cpu_percent"].items())))
-    if args.json:
-        args.json.write_text(json.dumps(rows, indent=2) + "\n")
+        groups.setdefault(tuple(r[k] for k in keys), []).append(r)
+    for key, members in groups.items():
+        merged = dict(members[0])
+        for field, value in members[0].items():
+            if (
+                isinstance(value, (int, float))
+                and not isinstance(value, bool)
+                and field not in keys
+            ):
+                merged[field] = statistics.median(m[field] for m in members)
+        merged["trips"] = sum(m["trips"] for m in members) if "trips" in merged else None
+        merged["runs"] = len(members)
+        out.append(merged)
+    return out
+
+
+def markdown(results) -> str:
+    """The README's timing tables."""
+    lines = [
+        f"Real time, {results['seconds']:g} s per run, {results['repeats']} run(s) each "
+        "(medians; trips summed):",
+        "",
+        "| grouping | realtime | load | rate [Hz] | jitter [ms] | longest gap [ms] | latency "
+        "median / p99 / max [ms] | late (> 12 ms) | false trips | CPU % (largest process) |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in results["realtime"]:
+        cpu = max(r["cpu_percent"].items(), key=lambda kv: kv[1]) if r["cpu_percent"] else ("-", 0)
+        lines.append(
+            f"| {r['grouping']} | {r['realtime']} | {r['load']} | {r['rate_hz']:.2f} | "
+            f"{r['jitter_ms']:.2f} | {r['longest_gap_ms']:.1f} | {r['latency_median_ms']:.2f} / "
+            f"{r['latency_p99_ms']:.2f} / {r['latency_max_ms']:.1f} | {r['late']:g} of "
+            f"{r['samples']:g} | {r['trips']} | {cpu[0]} {cpu[1]:.0f} |"
+        )
+    lines += [
+        "",
+        "Lock-step, the 10 s scenario:",
+        "",
+        "| grouping | whole run [s] | x real time | sample loop [s] | x real time |",
+        "|---|---|---|---|---|",
+    ]
+    for r in results["lockstep"]:
+        lines.append(
+            f"| {r['grouping']} | {r['wall_s']:.1f} | {r['x_real_time_run']:.2f} | "
+            f"{r['loop_s']:.2f} | {r['x_real_time_loop']:.2f} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None) -> int:
+    """Run the matrix, print and write the tables."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seconds", type=float, default=60.0)
+    parser.add_argument("--groupings", default="isolated,control,single")
+    parser.add_argument("--realtime", default="off,on")
+    parser.add_argument("--load", default="idle,busy")
+    parser.add_argument("--repeats", type=int, default=1)
+    parser.add_argument("--no-lockstep", action="store_true")
+    parser.add_argument("--out", type=Path, default=Path("results") / "timing")
+    args = parser.parse_args(argv)
+    groupings = args.groupings.split(",")
+    rows, lock = [], []
+    with tempfile.TemporaryDirectory() as tmp:
+        for repeat in range(args.repeats):
+            for load in args.load.split(","):
+                for rt in args.realtime.split(","):
+                    for grouping in groupings:
+                        print(
+                            f"real time: {grouping}, realtime {rt}, {load} ({repeat + 1})",
+                            flush=True,
+                        )
+                        rows.append(
+                            realtime_run(
+                                grouping,
+                                rt == "on",
+                                load == "busy",
+                                args.seconds,
+                                Path(tmp) / f"rt_{repeat}_{load}_{rt}_{grouping}",
+                            )
+                        )
+            if not args.no_lockstep:
+                for grouping in groupings:
+                    print(f"lock-step: {grouping} ({repeat + 1})", flush=True)
+                    lock.append(lockstep_run(grouping, Path(tmp) / f"ls_{repeat}_{grouping}"))
+    results = {
+        "seconds": args.seconds,
+        "repeats": args.repeats,
+        "when": time.strftime("%Y-%m-%d"),
+        "realtime": _median_rows(rows, ("grouping", "realtime", "load")),
+        "lockstep": _median_rows(lock, ("grouping",)) if lock else [],
+        "runs": rows + lock,
+    }
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "timing.json").write_text(json.dumps(results, indent=2) + "\n")
+    (args.out / "timing.md").write_text(markdown(results))
+    print(
+        table(
+            results["realtime"],
+            [
+                ("grouping", "grouping"),
+                ("realtime", "rt"),
+                ("load", "load"),
+                ("rate_hz", "Hz"),
+                ("latency_median_ms", "median ms"),
+                ("latency_p99_ms", "p99 ms"),
+                ("latency_max_ms", "max ms"),
+                ("late", "late"),
+                ("trips", "trips"),
+            ],
+        )
+    )
+    print(markdown(results))
     return 0
 
 

@@ -4,6 +4,7 @@
 installed packages; a bare ``pytest tests`` in a checkout falls back to the
 sources.
 """
+
 import importlib.util
 import sys
 from pathlib import Path

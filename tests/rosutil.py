@@ -1,4 +1,5 @@
 """Helpers for tests that run rclpy: isolated contexts, spinning until a condition."""
+
 import itertools
 import os
 import time

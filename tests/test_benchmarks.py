@@ -1,20 +1,58 @@
-"""The benchmark command runs on a tiny configuration and writes valid JSON (no timing asserted)."""
+"""The benchmark command on a tiny configuration: its numbers are the physics', not just numbers."""
+
 import json
-import os
 import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def test_benchmark_command_tiny(tmp_path):
-    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-    result = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "run_all.py"), "--tiny",
-                             "--out", str(tmp_path)], capture_output=True, text=True, env=env, timeout=600)
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory):
+    out = tmp_path_factory.mktemp("bench")
+    result = subprocess.run(
+        [sys.executable, str(ROOT / "benchmarks" / "run_all.py"), "--tiny", "--out", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert result.returncode == 0, result.stderr[-2000:]
-    data = json.loads((tmp_path / "benchmarks.json").read_text())
-    assert {r["controller"] for r in data["accuracy"]} >= {"sliding, preview", "PI baseline"}
-    assert all(r["rms_rpm"] >= 0 for r in data["accuracy"])
-    assert data["graph"]["realtime"]["rate_hz"] > 0 and data["offline"]["single_x_real_time"] > 0
-    assert (tmp_path / "benchmarks.md").read_text().startswith("# Benchmarks")
+    return json.loads((out / "benchmarks.json").read_text()), out
+
+
+def test_accuracy_rows_follow_the_delay_argument(tiny):
+    """2 s at 3 Hz: the advance-free law lags by the 70 ms delay (error of the order of the sine's
+    A*w*t_d = 100 rpm * 18.8 * 0.07 = 130 rpm at its worst), the preview law tracks within the
+    paper's 20 rpm, and the PI cannot follow 3 Hz (worse than 40 rpm RMS)."""
+    data, _ = tiny
+    rows = {(r["scenario"], r["controller"]): r for r in data["accuracy"]}
+    preview, none = (
+        rows[("3 Hz sine", "sliding, preview")],
+        rows[("3 Hz sine", "sliding, no advance")],
+    )
+    assert preview["peak_rpm"] < 20.0
+    assert none["rms_rpm"] > 5 * preview["rms_rpm"]
+    assert rows[("3 Hz sine", "PI baseline")]["rms_rpm"] > 40.0
+
+
+def test_offline_speed_is_measured_side_by_side(tiny):
+    """The scalar run is several times faster than the same run on numpy (one draw): numpy's
+    per-call overhead dominates one engine; a batch of 20 beats one scalar run per draw-second."""
+    data, _ = tiny
+    o = data["offline"]
+    assert o["scalar_over_numpy"] > 2.0
+    assert o["batch_over_scalar"] > 1.0
+
+
+def test_graph_rows_ran_the_graph(tiny):
+    """The real-time run sampled at 83.3 Hz (12 ms), every sample answered, no trip; the lock-step
+    run finished."""
+    data, out = tiny
+    rt = data["graph"]["realtime"]
+    assert rt["ok"] and rt["rate_hz"] == pytest.approx(1 / 0.012, rel=0.02)
+    assert rt["samples"] == 250 and rt["trips"] == 0
+    assert data["graph"]["lockstep"]["ok"]
+    assert (out / "benchmarks.md").read_text().startswith("# Benchmarks")

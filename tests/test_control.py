@@ -4,6 +4,7 @@ Each test states the number it expects and where it comes from: the surface
 dynamics ``dS/dt = -lambda*S`` of the paper (eqs 8, 12), its delay argument
 (section 4) and the experiment's claims (section 6).
 """
+
 import math
 
 import numpy as np
@@ -11,8 +12,12 @@ import pytest
 
 from throttle_core import config as cfg
 from throttle_core.metrics import convergence, decay_rate, tracking_error
+from throttle_core.processors import build_engine, stepper_from
 from throttle_core.simulator import load_scenario, simulate
+from throttle_core.surfaces import ManifoldMassSurface
 from throttle_core.units import rpm_to_rad_s
+
+S1 = ("speed_surface/state", "s1_rad_s")
 
 
 def _run(name, overrides=None, **kwargs):
@@ -29,12 +34,16 @@ def test_s1_decays_at_lambda1():
     must give 10.05 within 10 %.
     """
     h, lam = 0.001, 10.0
-    scenario, out = _run("fig01_sim_sine_1hz", {
-        "/**": {"sample_period_s": h},
-        "engine_plant": {"initial_speed_rpm": 2950.0, "duration_s": 0.4, "substeps": 2},
-        "speed_reference": {"profile": "constant", "mean_rpm": 3000.0},
-        "speed_surface": {"lambda1": lam}})
-    rate = decay_rate(out["t"], out["s1"][:, 0], 0.05, 0.35)
+    scenario, out = _run(
+        "fig01_sim_sine_1hz",
+        {
+            "/**": {"sample_period_s": h},
+            "engine_plant": {"initial_speed_rpm": 2950.0, "duration_s": 0.4, "substeps": 2},
+            "speed_reference": {"profile": "constant", "mean_rpm": 3000.0},
+            "speed_surface": {"lambda1": lam},
+        },
+    )
+    rate = decay_rate(out.t, out[S1[0]][S1[1]], 0.05, 0.35)
     assert rate == pytest.approx(-math.log(1 - lam * h) / h, rel=0.10)
 
 
@@ -52,23 +61,28 @@ def test_s2_decays_at_lambda2(form):
     scenario = load_scenario("fig01_sim_sine_1hz", overrides={"/**": {"sample_period_s": h}})
     p = scenario.params
     maps = cfg.load_maps(p["engine_plant"])
-    plant = cfg.build_plant(p["engine_plant"], maps)
-    plant.inertia[:] = 1e3            # hold the speed: this is the manifold loop alone
-    surface = cfg.build_manifold_surface(dict(p["manifold_surface"], form=form, lambda2=lam), maps)
-    stepper = cfg.build_stepper(p["manifold_surface"])
+    plant = build_engine(p["engine_plant"], maps)
+    plant.inertia = 1e3  # hold the speed: this is the manifold loop alone
+    surface = ManifoldMassSurface(maps, lambda2=lam, sample_period=h, form=form)
+    stepper = stepper_from(p["manifold_surface"])
     w = rpm_to_rad_s(3000.0)
     plant.reset(w)
-    mass_des = plant.mass.copy()
+    mass_des = plant.mass
     plant.mass = plant.mass * 1.10
     stepper.reset(plant.plate)
     s2 = []
     for _ in range(40):
         truth = plant.truth()
-        out = surface.update(truth["air_mass"], truth["speed"], truth["pressure"], mass_des, 0.18)
-        s2.append(out["s2"][0])
-        plant.step(stepper.update(out["plate_des"]))
-    slope = (maps.flow_out(w, mass_des * 1.001) - maps.flow_out(w, mass_des * 0.999)) / (0.002 * mass_des)
-    extra = 0.0 if form == "plain" else float(slope[0])
+        out = surface.update(
+            truth["air_mass_kg"], truth["speed_rad_s"], truth["pressure_pa"], mass_des, 0.18
+        )
+        s2.append(out["s2_kg"])
+        plant.step(stepper.update(out["plate_des_rad"]))
+    view = maps.on(plant.xp)
+    slope = (view.flow_out(w, mass_des * 1.001) - view.flow_out(w, mass_des * 0.999)) / (
+        0.002 * mass_des
+    )
+    extra = 0.0 if form == "plain" else slope
     expected = -math.log(1 - (lam + extra) * h) / h
     rate = decay_rate(np.arange(40) * h, np.array(s2), 0.002, 0.025)
     assert rate == pytest.approx(expected, rel=0.10)
@@ -84,7 +98,7 @@ def test_simulation_figures_track_within_a_few_rpm(name):
     steady error for a reference rate r is of the order r*h^2*lambda1 ~ 1 rpm.
     """
     scenario, out = _run(name)
-    err = tracking_error(out["t"], out["speed"][:, 0], out["speed_des"][:, 0], scenario.settle_time)
+    err = tracking_error(out.t, out.speed, out.speed_des, scenario.settle_time)
     assert err["rms_rpm"] < 2.0
     assert err["peak_rpm"] < 5.0
 
@@ -106,15 +120,15 @@ def test_delay_without_advance_lags_and_overshoots_advance_halves_error():
     """
     s3, plain = _run("fig03_sim_delay_no_advance")
     s4, advanced = _run("fig04_sim_delay_advance")
-    m = plain["t"] >= 1.0
-    amp_ref, ph_ref = _sine_fit(plain["t"][m], plain["speed_des"][m, 0], 1.0)
-    amp3, ph3 = _sine_fit(plain["t"][m], plain["speed"][m, 0], 1.0)
-    amp4, _ = _sine_fit(advanced["t"][m], advanced["speed"][m, 0], 1.0)
-    assert amp3 / amp_ref > 1.1                  # overshoot
-    assert ph_ref - ph3 > math.radians(2.0)      # lag: speed behind the reference
+    m = plain.t >= 1.0
+    amp_ref, ph_ref = _sine_fit(plain.t[m], plain.speed_des[m], 1.0)
+    amp3, ph3 = _sine_fit(plain.t[m], plain.speed[m], 1.0)
+    amp4, _ = _sine_fit(advanced.t[m], advanced.speed[m], 1.0)
+    assert amp3 / amp_ref > 1.1  # overshoot
+    assert ph_ref - ph3 > math.radians(2.0)  # lag: speed behind the reference
     assert amp4 / amp_ref == pytest.approx(1.0, abs=0.05)
-    e3 = tracking_error(plain["t"], plain["speed"][:, 0], plain["speed_des"][:, 0], 1.0)
-    e4 = tracking_error(advanced["t"], advanced["speed"][:, 0], advanced["speed_des"][:, 0], 1.0)
+    e3 = tracking_error(plain.t, plain.speed, plain.speed_des, 1.0)
+    e4 = tracking_error(advanced.t, advanced.speed, advanced.speed_des, 1.0)
     assert e4["rms_rpm"] <= 0.5 * e3["rms_rpm"]
 
 
@@ -133,12 +147,20 @@ def test_adaptation_converges_and_stays_in_bounds(law):
     inside their projection bounds [0.3, 2.0] x nominal at every sample.
     """
     scenario = load_scenario(f"fig13_14_experiment_adapt_{law}")
-    out = simulate(scenario, n=TRUTH_CT.size, truth={"ct": TRUTH_CT, "max_flow": TRUTH_MAX},
-                   seeds=[7] * TRUTH_CT.size, record=("ct_hat", "max_hat"))
-    t, last = out["t"], out["t"] >= out["t"][-1] - 5.0
+    out = simulate(
+        scenario,
+        n=TRUTH_CT.size,
+        truth={"ct": TRUTH_CT, "max_flow": TRUTH_MAX},
+        seeds=[7] * TRUTH_CT.size,
+        record=("adaptation/estimates",),
+    )
+    t, last = out.t, out.t >= out.t[-1] - 5.0
     for i in range(TRUTH_CT.size):
-        for name, truth, nominal in (("ct_hat", TRUTH_CT[i], 1.0), ("max_hat", TRUTH_MAX[i], 0.18)):
-            est = out[name][:, i]
+        for name, truth, nominal in (
+            ("ct_hat", TRUTH_CT[i], 1.0),
+            ("max_hat_kg_s", TRUTH_MAX[i], 0.18),
+        ):
+            est = out["adaptation/estimates"][name][:, i]
             assert np.all(est >= 0.3 * nominal - 1e-12) and np.all(est <= 2.0 * nominal + 1e-12)
             assert convergence(t, est, truth, band=0.10)["time_s"] <= 4.0, (name, i)
             assert np.mean(est[last]) / truth == pytest.approx(1.0, abs=0.03), (name, i)
@@ -157,19 +179,29 @@ def test_modified_laws_beat_original_at_high_gain():
     """
     results = {}
     for law in ("original", "modified"):
-        scenario = load_scenario(f"fig13_14_experiment_adapt_{law}", overrides={
-            "speed_reference": {"frequency_hz": 3.0},
-            "adaptation": {"ct.gain": 1.5e-3, "max.gain": 7500.0}})
-        out = simulate(scenario, record=("ct_hat", "speed", "speed_des"))
-        m = out["t"] >= 5.0
-        results[law] = (np.std(out["ct_hat"][m, 0]) / 1.5,
-                        tracking_error(out["t"], out["speed"][:, 0], out["speed_des"][:, 0], 5.0)["rms_rpm"])
+        scenario = load_scenario(
+            f"fig13_14_experiment_adapt_{law}",
+            overrides={
+                "speed_reference": {"frequency_hz": 3.0},
+                "adaptation": {"ct.gain": 1.5e-3, "max.gain": 7500.0},
+            },
+        )
+        out = simulate(scenario)
+        m = out.t >= 5.0
+        results[law] = (
+            np.std(out["adaptation/estimates"]["ct_hat"][m]) / 1.5,
+            tracking_error(out.t, out.speed, out.speed_des, 5.0)["rms_rpm"],
+        )
     assert results["modified"][0] < results["original"][0]
     assert results["modified"][1] <= 0.7 * results["original"][1]
 
 
-EXPERIMENTS = ["fig09_experiment_1hz", "fig10_experiment_2hz", "fig11_experiment_3hz",
-               "fig12_experiment_step"]
+EXPERIMENTS = [
+    "fig09_experiment_1hz",
+    "fig10_experiment_2hz",
+    "fig11_experiment_3hz",
+    "fig12_experiment_step",
+]
 
 
 @pytest.mark.parametrize("name", EXPERIMENTS)
@@ -183,8 +215,10 @@ def test_experiment_tracking_within_paper_bounds(name):
     """
     scenario = load_scenario(name)
     seeds = [1, 2, 3, 4]
-    out = simulate(scenario, n=len(seeds), seeds=seeds, record=("speed", "speed_des"))
-    err = tracking_error(out["t"], out["speed"], out["speed_des"], scenario.settle_time)
+    out = simulate(
+        scenario, n=len(seeds), seeds=seeds, record=("engine/ground_truth", "speed_reference")
+    )
+    err = tracking_error(out.t, out.speed, out.speed_des, scenario.settle_time)
     assert np.all(err["rms_rpm"] <= 10.0)
     assert np.all(err["peak_rpm"] < 20.0)
 
@@ -199,18 +233,28 @@ def test_sliding_beats_pi_baseline_at_3hz():
     scenario = load_scenario("fig11_experiment_3hz")
     rms = {}
     for controller in ("sliding", "pi"):
-        out = simulate(scenario, controller=controller, record=("speed", "speed_des"))
-        rms[controller] = tracking_error(out["t"], out["speed"][:, 0], out["speed_des"][:, 0],
-                                         1.0)["rms_rpm"]
+        out = simulate(scenario, controller=controller)
+        rms[controller] = tracking_error(out.t, out.speed, out.speed_des, 1.0)["rms_rpm"]
     assert rms["sliding"] <= rms["pi"] / 3.0
 
 
 def test_batch_equals_single_runs():
     """A batch of draws gives, draw by draw, the same signals as each draw run alone."""
-    scenario = load_scenario("fig09_experiment_1hz", overrides={"engine_plant": {"duration_s": 1.0}})
+    scenario = load_scenario(
+        "fig09_experiment_1hz", overrides={"engine_plant": {"duration_s": 1.0}}
+    )
     truth = {"ct": np.array([0.8, 1.2]), "max_flow": np.array([0.2, 0.16])}
     batch = simulate(scenario, n=2, truth=truth, seeds=[3, 9])
     for i, seed in enumerate((3, 9)):
-        single = simulate(scenario, truth={k: v[i:i + 1] for k, v in truth.items()}, seeds=[seed])
-        for name in ("speed", "plate_cmd", "s1", "s2"):
-            np.testing.assert_allclose(batch[name][:, i], single[name][:, 0], rtol=0, atol=1e-12)
+        single = simulate(
+            scenario, n=1, truth={k: v[i : i + 1] for k, v in truth.items()}, seeds=[seed]
+        )
+        for topic, name in (
+            ("engine/ground_truth", "speed_rad_s"),
+            ("throttle/command", "plate_rad"),
+            S1,
+            ("manifold_surface/state", "s2_kg"),
+        ):
+            np.testing.assert_allclose(
+                batch[topic][name][:, i], single[topic][name][:, 0], rtol=0, atol=1e-12
+            )

@@ -1,5 +1,5 @@
 """Whole-graph tests: the real node processes in lock-step, asserted from the recorded bag."""
-import os
+
 import threading
 
 import numpy as np
@@ -7,14 +7,13 @@ import pytest
 import rclpy
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
-from sensor_msgs.msg import JointState
 
-from throttle_bags.analysis import bag_arrays
-from throttle_bags.reader import read_bag
-from throttle_bringup.graph import GRAPH
+from throttle_bags.analysis import outcome
+from throttle_bags.reader import aligned, read_bag
 from throttle_bringup.run import GraphRunner
-from throttle_core.metrics import tracking_error
-from throttle_core.simulator import load_scenario, simulate
+from throttle_core import registry
+from throttle_core.config import load_scenario
+from throttle_core.simulator import simulate
 from throttle_nodes import interfaces as itf
 
 from rosutil import new_domain
@@ -22,75 +21,101 @@ from rosutil import new_domain
 SCENARIO = "fig11_experiment_3hz"
 DURATION = 2.0
 OVERRIDES = {"engine_plant": {"duration_s": DURATION}}
-SAMPLES = int(round(DURATION / 0.012))          # 167 samples of 12 ms
-SAMPLE_TOPICS = [itf.SPEED, itf.THROTTLE_POSITION, itf.MANIFOLD_PRESSURE, itf.MANIFOLD_TEMPERATURE,
-                 itf.AIR_FLOW, itf.GROUND_TRUTH, itf.REFERENCE, itf.FILTERED, itf.SPEED_STATE,
-                 itf.MANIFOLD_STATE, itf.ESTIMATES, itf.COMMAND]
+SAMPLES = int(round(DURATION / 0.012))  # 167 samples of 12 ms
 
 
-def _env(domain):
-    return dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-
-
-def run_graph(folder, extra=None, domain=None):
+def run_graph(folder, extra=None, domain=None, **kwargs):
     params = {k: dict(v) for k, v in OVERRIDES.items()}
     for node, values in (extra or {}).items():
         params.setdefault(node, {}).update(values)
-    runner = GraphRunner(SCENARIO, out=folder, extra_params=params,
-                         env=_env(domain if domain is not None else new_domain()))
+    runner = GraphRunner(
+        SCENARIO,
+        out=folder,
+        extra_params=params,
+        domain=domain if domain is not None else new_domain(),
+        **kwargs,
+    )
     result = runner.run(timeout_s=180)
     assert result.ok, result.failures
+    plant_log = next(p.log for p in result.processes if "engine_plant" in p.process.nodes)
+    if runner.lockstep:
+        # lock-step is deterministic only if every command came before the plant's timeout
+        assert ", 0 without a command in time" in plant_log.read_text(), plant_log.read_text()[-500:]
     return read_bag(result.bag)
 
 
 @pytest.fixture(scope="module")
-def two_runs(tmp_path_factory):
+def runs(tmp_path_factory):
     base = tmp_path_factory.mktemp("graph")
-    return run_graph(base / "a"), run_graph(base / "b")
+    return {
+        "control": run_graph(base / "a"),
+        "again": run_graph(base / "b"),
+        "isolated": run_graph(base / "c", grouping="isolated"),
+    }
 
 
-def test_every_topic_once_per_sample(two_runs):
-    """Each graph topic holds one message per 12 ms sample, stamped t_k = k*12 ms exactly."""
-    data = two_runs[0]
+def test_every_topic_once_per_sample(runs):
+    """Each topic of the sliding graph holds one message per 12 ms sample, stamped k*12 ms."""
+    data = runs["control"]
     expected = np.arange(SAMPLES, dtype=np.int64) * 12_000_000
-    for topic in SAMPLE_TOPICS:
+    names = registry.node_names("sliding")
+    for topic in registry.TOPICS:
+        if topic.startswith("/") or not registry.publishers(topic, names):
+            continue
         assert topic in data, f"{topic} not recorded"
         np.testing.assert_array_equal(data[topic].stamp_ns, expected, err_msg=topic)
-    assert len(data["/clock"]) == SAMPLES
-    names = {s[1].rsplit("/", 1)[-1] for s in data["/diagnostics"].statuses}
-    assert {spec.name for spec in GRAPH} <= names
+    reporters = {s[1].rsplit("/", 1)[-1] for s in data["/diagnostics"].statuses}
+    assert set(names) <= reporters
+    assert outcome(aligned(data), "sliding")["ok"]
 
 
-def test_graph_reproduces_offline_simulator(two_runs):
-    """The bag equals the offline run of the same scenario and seed, sample by sample.
+def test_graph_reproduces_offline_simulator_bit_for_bit(runs):
+    """Every signal of every topic equals the offline run of the same scenario and seed, exactly.
 
-    Both run the same core objects in the same order with the same noise
-    stream; the only arithmetic difference is the manifold temperature's
-    round trip through deg C in ``sensor_msgs/Temperature`` (300 K -> 26.85 C
-    -> 300 K, exact to 1e-13 K), so the signals agree to 1e-9 of their scale
-    and the tracking error to 1e-6 rpm.
+    The graph's nodes run the very cores the simulator runs, in the same
+    order, on the same floats; the messages carry float64 unchanged, the
+    temperature's round trip through deg C (300 K -> 26.850000000000023 C ->
+    300 K) is exact, and the preview's offsets are whole nanoseconds in both.
     """
-    graph = bag_arrays(two_runs[0])
+    graph = aligned(runs["control"])
     offline = simulate(load_scenario(SCENARIO, overrides=OVERRIDES))
-    for name, scale in (("speed", 300.0), ("s1", 10.0), ("s2", 1e-3), ("plate_cmd", 1.0),
-                        ("ct_hat", 1.0), ("torque_des", 100.0), ("mass_des", 1e-3)):
-        np.testing.assert_allclose(graph[name], offline[name][:, 0], rtol=0, atol=1e-9 * scale,
-                                   err_msg=name)
-    e_graph = tracking_error(graph["t"], graph["speed"], graph["speed_des"], 1.0)
-    e_off = tracking_error(offline["t"], offline["speed"][:, 0], offline["speed_des"][:, 0], 1.0)
-    assert e_graph["rms_rpm"] == pytest.approx(float(e_off["rms_rpm"]), abs=1e-6)
-    assert e_graph["peak_rpm"] == pytest.approx(float(e_off["peak_rpm"]), abs=1e-6)
+    compared = 0
+    for topic, signals in offline.items():
+        for name, values in signals.items():
+            np.testing.assert_array_equal(graph[topic][name], values, err_msg=f"{topic} {name}")
+            compared += 1
+    names = registry.node_names("sliding")
+    declared = sum(
+        len(t.signals) for t in registry.TOPICS.values() if registry.publishers(t.name, names)
+    )
+    assert compared == declared == 53
 
 
-def test_graph_is_deterministic(two_runs):
+def test_graph_is_deterministic(runs):
     """Two lock-step runs record identical values on every sample topic."""
-    a, b = two_runs
-    for topic in SAMPLE_TOPICS:
-        for field, values in a[topic].fields.items():
-            if field == "preview":
-                assert values == b[topic].fields[field]
-            else:
-                np.testing.assert_array_equal(values, b[topic].fields[field], err_msg=f"{topic} {field}")
+    a, b = aligned(runs["control"]), aligned(runs["again"])
+    for topic in a:
+        for name in a[topic]:
+            np.testing.assert_array_equal(a[topic][name], b[topic][name], err_msg=f"{topic} {name}")
+
+
+def test_groupings_give_identical_results(runs):
+    """One process per node and the composed control chain record the same values, bit for bit."""
+    a, b = aligned(runs["control"]), aligned(runs["isolated"])
+    for topic in a:
+        for name in a[topic]:
+            np.testing.assert_array_equal(a[topic][name], b[topic][name], err_msg=f"{topic} {name}")
+
+
+def test_pi_controller_graph_equals_offline(tmp_path):
+    """The PI baseline as a node of the graph (controller pi) reproduces its offline run exactly."""
+    data = run_graph(tmp_path / "pi", controller="pi")
+    assert "speed_surface/state" not in data and "pi_controller/state" in data
+    graph = aligned(data)
+    offline = simulate(load_scenario(SCENARIO, overrides=OVERRIDES), controller="pi")
+    for topic in ("throttle/command", "pi_controller/state", "engine/ground_truth"):
+        for name, values in offline[topic].items():
+            np.testing.assert_array_equal(graph[topic][name], values, err_msg=f"{topic} {name}")
 
 
 def test_live_parameter_change_takes_effect(tmp_path):
@@ -98,38 +123,49 @@ def test_live_parameter_change_takes_effect(tmp_path):
 
     The gain in use is recovered from the recorded terms of eq (9):
     ``lambda1 = (J_e*wdot_adv + T_L - T_net_des) / (J_e*S1)``.  The request is
-    sent once the run passes 0.5 s (its service round trip takes a while in a
-    lock-step graph running faster than real time): before the switch every
-    sample uses 10, after it every sample uses 4.
+    sent once the parameter service is up and the run has passed 0.5 s (a
+    lock-step run may reach that before discovery completes, so the run lasts
+    20 s): before the switch every sample uses 10, after it every sample uses 4.
     """
     domain = new_domain()
     context = rclpy.context.Context()
     rclpy.init(context=context, domain_id=domain)
     node = rclpy.create_node("param_changer", context=context)
     client = AsyncParameterClient(node, "/throttle/speed_surface")
-    done = threading.Event()
     state = {"sent": False}
+    codec = itf.codec("engine/speed")
 
     def on_speed(msg):
-        # a request sent before the service is discovered would be lost: wait until it is
-        if not state["sent"] and itf.stamp_to_ns(msg.header.stamp) >= 500_000_000 \
-                and client.services_are_ready():
+        if (
+            not state["sent"]
+            and itf.stamp_to_ns(msg.header.stamp) >= 500_000_000
+            and client.services_are_ready()
+        ):
             state["sent"] = True
             client.set_parameters([Parameter("lambda1", value=4.0)])
 
-    node.create_subscription(JointState, "/throttle/" + itf.SPEED, on_speed, itf.DATA_QOS)
+    node.create_subscription(
+        codec.msg_class, "/throttle/engine/speed", on_speed, itf.topic_qos("engine/speed")
+    )
     executor = rclpy.executors.SingleThreadedExecutor(context=context)
     executor.add_node(node)
-    spinner = threading.Thread(target=lambda: [executor.spin_once(0.01) for _ in iter(done.is_set, True)])
-    spinner.start()
+    result = {}
+    runner = threading.Thread(
+        target=lambda: result.update(
+            data=run_graph(
+                tmp_path / "live", extra={"engine_plant": {"duration_s": 20.0}}, domain=domain
+            )
+        )
+    )
+    runner.start()
     try:
-        data = run_graph(tmp_path / "live", extra={"engine_plant": {"duration_s": 8.0}}, domain=domain)
+        while runner.is_alive():
+            executor.spin_once(timeout_sec=0.01)
     finally:
-        done.set()
-        spinner.join()
+        runner.join()
         node.destroy_node()
         rclpy.shutdown(context=context)
-    st = data[itf.SPEED_STATE]
+    st = result["data"]["speed_surface/state"]
     s1, torque, accel = st["s1_rad_s"], st["torque_des_nm"], st["accel_used_rad_s2"]
     usable = np.abs(s1) > 0.05
     gain = (0.35 * accel + 67.7 - torque)[usable] / (0.35 * s1[usable])

@@ -1,15 +1,17 @@
 """Monte-Carlo campaign: chunking and executors do not change the results."""
+
 from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 import pytest
 
 from throttle_core.montecarlo import RANGES, campaign, draw, summary
-from throttle_core.simulator import load_scenario, simulate
+from throttle_core.config import load_scenario
+from throttle_core.simulator import simulate
 from throttle_core.metrics import tracking_error
 
 SCENARIO = "fig13_14_experiment_adapt_modified"
-DURATION = 6.0           # past the scenario's 5 s settling time
+DURATION = 6.0  # past the scenario's 5 s settling time
 
 
 def test_draws_lie_in_their_ranges():
@@ -42,26 +44,40 @@ def test_campaign_draw_equals_a_single_run():
     result = campaign(SCENARIO, draws, chunk=3, duration=DURATION)
     i = 1
     scenario = load_scenario(SCENARIO)
-    out = simulate(scenario, truth={k: v[i:i + 1] for k, v in draws.truth.items()},
-                   seeds=draws.seeds[i:i + 1], duration=DURATION, record=("speed", "speed_des"))
-    err = tracking_error(out["t"], out["speed"], out["speed_des"], scenario.settle_time)
+    out = simulate(
+        scenario,
+        n=1,
+        truth={k: v[i : i + 1] for k, v in draws.truth.items()},
+        seeds=draws.seeds[i : i + 1],
+        duration=DURATION,
+    )
+    err = tracking_error(out.t, out.speed, out.speed_des, scenario.settle_time)
     assert result["rms_rpm"][i] == pytest.approx(err["rms_rpm"][0], rel=1e-12)
 
 
 def test_campaign_on_a_local_dask_cluster_matches():
-    """The same draws on a local Dask cluster (through Client.get_executor) give the same numbers."""
+    """The same draws on a local Dask cluster (Client.get_executor) give the same numbers."""
     distributed = pytest.importorskip("distributed")
     draws = draw(6, seed=13)
     local = campaign(SCENARIO, draws, chunk=3, duration=DURATION)
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
-        remote = campaign(SCENARIO, draws, chunk=3, duration=DURATION, executor=client.get_executor())
+    with (
+        distributed.LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+        ) as cluster,
+        distributed.Client(cluster) as client,
+    ):
+        remote = campaign(
+            SCENARIO, draws, chunk=3, duration=DURATION, executor=client.get_executor()
+        )
     np.testing.assert_array_equal(local["rms_rpm"], remote["rms_rpm"])
     np.testing.assert_array_equal(local["peak_rpm"], remote["peak_rpm"])
 
 
 def test_summary_counts_the_fraction_within_limit():
-    result = {"rms_rpm": np.array([1.0, 2.0, 3.0, 4.0]), "peak_rpm": np.array([5.0, 25.0, 10.0, np.nan])}
+    result = {
+        "rms_rpm": np.array([1.0, 2.0, 3.0, 4.0]),
+        "peak_rpm": np.array([5.0, 25.0, 10.0, np.nan]),
+    }
     s = summary(result, limit_rpm=20.0)
     assert s["within_limit"] == 0.5 and s["draws"] == 4
     assert s["peak_rpm"]["max"] == 25.0

@@ -1,18 +1,20 @@
-"""Node tests: a message into one node, its output asserted (in-process, private DDS domain)."""
+"""Node tests: messages into one node, its output asserted (in-process, private DDS domain)."""
+
 import math
 
-import numpy as np
 import pytest
-from rcl_interfaces.msg import ParameterType
+from rcl_interfaces.msg import Parameter as ParameterMsg, ParameterType, ParameterValue
+from rcl_interfaces.srv import SetParameters
 from rclpy.parameter import Parameter
-from sensor_msgs.msg import FluidPressure, JointState, Temperature
-from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
+from throttle_core import ops
 from throttle_core.config import default_maps_file
 from throttle_core.maps import EngineMaps
+from throttle_core.registry import TOPICS
 from throttle_core.units import R_AIR
 from throttle_nodes import interfaces as itf
 from throttle_nodes.adaptation import AdaptationNode
+from throttle_nodes.base import ConfigurationError
 from throttle_nodes.manifold_surface import ManifoldSurfaceNode
 from throttle_nodes.sensor_filters import SensorFiltersNode
 from throttle_nodes.speed_surface import SpeedSurfaceNode
@@ -20,6 +22,8 @@ from throttle_nodes.speed_surface import SpeedSurfaceNode
 from rosutil import Ros
 
 MAPS = EngineMaps.from_file(default_maps_file())
+H = 12_000_000
+DEG = math.pi / 180.0
 
 
 @pytest.fixture()
@@ -29,29 +33,41 @@ def ros():
     r.close()
 
 
-def collect(ros, msg_type, topic):
-    got = []
-    ros.node.create_subscription(msg_type, topic, got.append, itf.DATA_QOS)
-    return got
+class Feed:
+    """Publish signal dicts on graph topics through the nodes' own codecs; collect outputs."""
+
+    def __init__(self, ros):
+        self.ros = ros
+        self.pubs, self.codecs, self.got = {}, {}, {}
+
+    def send(self, topic, stamp, values):
+        if topic not in self.pubs:
+            self.codecs[topic] = itf.codec(topic)
+            self.pubs[topic] = self.ros.node.create_publisher(
+                self.codecs[topic].msg_class, topic, itf.topic_qos(topic)
+            )
+            self.ros.spin_until(lambda: self.pubs[topic].get_subscription_count() > 0, 5.0)
+        self.pubs[topic].publish(self.codecs[topic].encode(stamp, values))
+
+    def collect(self, topic):
+        codec = itf.codec(topic)
+        self.got[topic] = []
+        self.ros.node.create_subscription(
+            codec.msg_class,
+            topic,
+            lambda m: self.got[topic].append(codec.decode(m)),
+            itf.topic_qos(topic),
+        )
+        return self.got[topic]
+
+    def now(self):
+        return self.ros.node.get_clock().now().nanoseconds
 
 
-def publisher(ros, msg_type, topic):
-    return ros.node.create_publisher(msg_type, topic, itf.DATA_QOS)
-
-
-def sensors(ros, stamp_ns, speed, pressure, temperature_k):
-    pubs = getattr(ros, "_sensor_pubs", None)
-    if pubs is None:
-        pubs = ros._sensor_pubs = (publisher(ros, JointState, itf.SPEED),
-                                   publisher(ros, FluidPressure, itf.MANIFOLD_PRESSURE),
-                                   publisher(ros, Temperature, itf.MANIFOLD_TEMPERATURE))
-    pubs[0].publish(itf.joint(stamp_ns, itf.CRANKSHAFT, velocity=speed))
-    p = FluidPressure(fluid_pressure=pressure)
-    p.header.stamp = itf.ns_to_stamp(stamp_ns)
-    pubs[1].publish(p)
-    t = Temperature(temperature=temperature_k - 273.15)
-    t.header.stamp = itf.ns_to_stamp(stamp_ns)
-    pubs[2].publish(t)
+def sensors(feed, stamp, speed, pressure, temperature_k):
+    feed.send("engine/speed", stamp, {"speed_rad_s": speed})
+    feed.send("engine/manifold_pressure", stamp, {"pressure_pa": pressure})
+    feed.send("engine/manifold_temperature", stamp, {"temperature_k": temperature_k})
 
 
 def test_sensor_filters_gas_law_and_filter(ros):
@@ -60,133 +76,278 @@ def test_sensor_filters_gas_law_and_filter(ros):
     V = 5 L from the map file, R = 287.05 J/(kg K); a = exp(-0.012/0.02) = 0.5488.
     """
     ros.add(SensorFiltersNode(context=ros.context))
-    out = collect(ros, JointState, itf.FILTERED)
-    sensors(ros, 0, 314.0, 48000.0, 300.0)
-    sensors(ros, 12_000_000, 324.0, 48000.0, 300.0)
+    feed = Feed(ros)
+    out = feed.collect("sensor_filters/state")
+    start = feed.now()
+    sensors(feed, start, 314.0, 48000.0, 300.0)
+    sensors(feed, start + H, 324.0, 48000.0, 300.0)
     assert ros.spin_until(lambda: len(out) == 2)
-    first, second = (itf.read_signals(m) for m in out)
+    (s0, first), (s1, second) = out
     assert first["air_mass_kg"] == pytest.approx(48000.0 * 0.005 / (R_AIR * 300.0), rel=1e-12)
     assert first["speed_filtered_rad_s"] == pytest.approx(314.0)
     a = math.exp(-0.6)
     assert second["speed_filtered_rad_s"] == pytest.approx(a * 314.0 + (1 - a) * 324.0, rel=1e-12)
-    assert out[1].header.stamp.nanosec == 12_000_000
+    assert s1 - s0 == H
 
 
-def test_sensor_filters_reject_invalid_measurement(ros):
-    """A NaN pressure gives a NaN sample (the actuator's cue to go safe), not a crash."""
+def test_sensor_filters_invalid_measurement_is_nan_and_error(ros):
+    """A NaN pressure gives a NaN sample (the actuator's cue to go safe) and ERROR, not a crash."""
     node = ros.add(SensorFiltersNode(context=ros.context))
-    out = collect(ros, JointState, itf.FILTERED)
-    sensors(ros, 0, 314.0, float("nan"), 300.0)
+    feed = Feed(ros)
+    out = feed.collect("sensor_filters/state")
+    sensors(feed, feed.now(), 314.0, float("nan"), 300.0)
     assert ros.spin_until(lambda: len(out) == 1)
-    assert all(math.isnan(v) for v in out[0].position)
-    assert node._health[0] == "ERROR" and "pressure" in node._health[1]
+    assert all(math.isnan(v) for v in out[0][1].values())
+    level, message = node.health()
+    assert level == "ERROR" and "pressure" in message
 
 
-def reference_msg(stamp_ns, speed, accel, preview=None):
-    msg = JointTrajectory()
-    msg.header.stamp = itf.ns_to_stamp(stamp_ns)
-    msg.joint_names = [itf.CRANKSHAFT]
-    points = preview or [(0.0, speed, accel)]
-    for offset, w, a in points:
-        ns = int(round(offset * 1e9))
-        p = JointTrajectoryPoint(velocities=[w], accelerations=[a])
-        p.time_from_start.sec, p.time_from_start.nanosec = ns // 10 ** 9, ns % 10 ** 9
-        msg.points.append(p)
-    return msg
+def test_refused_messages_never_reach_the_core(ros):
+    """A stamp an hour ahead, a JointState with 2 names and 1 value, an oversized message:
+    refused and counted; a genuine sample right after is processed."""
+    node = ros.add(SensorFiltersNode(context=ros.context))
+    feed = Feed(ros)
+    out = feed.collect("sensor_filters/state")
+    now = feed.now()
+    sensors(feed, now + 3600 * 10**9, 314.0, 48000.0, 300.0)
+    bad = itf.codec("engine/speed").msg_class()
+    bad.header.stamp = itf.ns_to_stamp(now)
+    bad.name, bad.velocity = ["crankshaft", "camshaft"], [314.0]
+    huge = itf.codec("engine/speed").msg_class()
+    huge.header.stamp = itf.ns_to_stamp(now)
+    huge.name, huge.velocity = ["crankshaft"] * 5000, [314.0] * 5000
+    feed.pubs["engine/speed"].publish(bad)
+    feed.pubs["engine/speed"].publish(huge)
+    ros.spin_until(lambda: sum(node.refused.values()) >= 5, 5.0)
+    assert node.refused["engine/speed: malformed"] == 1
+    assert node.refused["engine/speed: oversized"] == 1
+    assert node.refused["engine/manifold_pressure: stamp future"] == 1
+    assert out == []
+    sensors(feed, feed.now(), 314.0, 48000.0, 300.0)
+    assert ros.spin_until(lambda: len(out) == 1)
+
+
+def filtered(speed, mass=0.0026):
+    return {
+        "speed_filtered_rad_s": speed,
+        "air_mass_kg": mass,
+        "pressure_pa": float(MAPS.pressure(mass, 300.0)),
+        "temperature_k": 300.0,
+        "speed_measured_rad_s": speed,
+    }
+
+
+def reference(speed, accel, preview=None):
+    """A reference message's values; a preview of accelerations gets the speeds they imply."""
+    values = {"speed_rad_s": speed, "accel_rad_s2": accel}
+    if preview is not None:
+        speeds = [speed]
+        for a0, a1 in zip(preview, preview[1:]):
+            speeds.append(speeds[-1] + 0.006 * (a0 + a1))  # trapezoid over 12 ms
+        values.update(
+            preview_offsets_s=[i * 0.012 for i in range(len(preview))],
+            preview_speed_rad_s=speeds,
+            preview_accel_rad_s2=preview,
+        )
+    return values
 
 
 def test_speed_surface_on_reference_gives_load_torque(ros):
-    """On the reference with wdot_des = 0: S1 = 0, T_net_des = T_L = 67.7 N m, m_a_des = T'^-1(67.7).
+    """On the reference, wdot_des = 0: S1 = 0, T_net_des = T_L = 67.7 N m, m_a_des = T'^-1(67.7).
 
-    With ``preview`` mode and a preview of constant 50 rad/s^2 the advanced
-    acceleration is 50, so T_net_des = 0.35*50 + 67.7 = 85.2 N m.
+    With a constant preview of 50 rad/s^2 covering the advance (21 points, 0.24 s)
+    the advanced acceleration is 50, so T_net_des = 0.35*50 + 67.7 = 85.2 N m.
     """
     ros.add(SpeedSurfaceNode(context=ros.context))
-    out = collect(ros, JointState, itf.SPEED_STATE)
-    filt = publisher(ros, JointState, itf.FILTERED)
-    ref = publisher(ros, JointTrajectory, itf.REFERENCE)
-    w = 314.0
-    filt.publish(itf.signals(0, itf.FILTERED_SIGNALS, [w, 0.0026, 48000.0, 300.0, w]))
-    ref.publish(reference_msg(0, w, 0.0))
+    feed = Feed(ros)
+    out = feed.collect("speed_surface/state")
+    w, start = 314.0, feed.now()
+    feed.send("sensor_filters/state", start, filtered(w))
+    feed.send("speed_reference", start, reference(w, 0.0))
     assert ros.spin_until(lambda: len(out) == 1)
-    s = itf.read_signals(out[0])
+    s = out[0][1]
     assert s["s1_rad_s"] == pytest.approx(0.0, abs=1e-12)
     assert s["torque_des_nm"] == pytest.approx(67.7)
-    assert s["mass_des_kg"] == pytest.approx(float(MAPS.mass_for_torque(w, 67.7)), rel=1e-12)
-    # the next sample waits (lock-step off here: it uses the nominal C_t) and reads the preview
-    filt.publish(itf.signals(12_000_000, itf.FILTERED_SIGNALS, [w, 0.0026, 48000.0, 300.0, w]))
-    ref.publish(reference_msg(12_000_000, w, 0.0, [(i * 0.012, w, 50.0) for i in range(11)]))
+    assert s["mass_des_kg"] == pytest.approx(
+        MAPS.on(ops.SCALAR).mass_for_torque(w, 67.7), rel=1e-12
+    )
+    feed.send("sensor_filters/state", start + H, filtered(w))
+    feed.send("speed_reference", start + H, reference(w, 0.0, [0.0] + [50.0] * 20))
     assert ros.spin_until(lambda: len(out) == 2)
-    s = itf.read_signals(out[1])
+    s = out[1][1]
     assert s["accel_used_rad_s2"] == pytest.approx(50.0)
     assert s["torque_des_nm"] == pytest.approx(0.35 * 50.0 + 67.7)
 
 
-def test_speed_surface_live_parameters(ros):
-    """A valid gain change is taken; a negative lambda1, a wrong type, a read-only change are refused."""
+def test_live_parameters_valid_refused_and_fixed(ros):
+    """A valid gain reaches the live core; negative, wrong-typed, read-only and use_sim_time
+    changes are refused with a reason and change nothing."""
     node = ros.add(SpeedSurfaceNode(context=ros.context))
     ok = node.set_parameters([Parameter("lambda1", value=5.0)])[0]
-    assert ok.successful and node.surface.lambda1 == 5.0
+    assert ok.successful and node.core.surface.lambda1 == 5.0
     bad = node.set_parameters([Parameter("lambda1", value=-1.0)])[0]
-    assert not bad.successful and "out of range" in bad.reason
-    assert node.surface.lambda1 == 5.0 and node.get_parameter("lambda1").value == 5.0
-    typed = node.set_parameters([Parameter("lambda1", value="fast")])[0]
-    assert not typed.successful
+    assert not bad.successful
+    assert node.core.surface.lambda1 == 5.0 and node.get_parameter("lambda1").value == 5.0
+    assert not node.set_parameters([Parameter("lambda1", value="fast")])[0].successful
     frozen = node.set_parameters([Parameter("maps_file", value="other.yaml")])[0]
     assert not frozen.successful and "read-only" in frozen.reason.lower()
-    mode = node.set_parameters([Parameter("time_advance.mode", value="sideways")])[0]
-    assert not mode.successful and "not one of" in mode.reason
-    assert node.surface.advance == "preview"
+    timing = node.set_parameters([Parameter("use_sim_time", value=True)])[0]
+    assert not timing.successful and "fixed once the node runs" in timing.reason
+    assert not node.lockstep
 
 
-def test_manifold_surface_goes_safe_on_nan_and_stays_until_rearmed(ros):
-    """A valid sample enables the actuator at the measured plate; a NaN trips it to the safe angle.
+def test_descriptor_carries_the_open_bound_exactly(ros):
+    """lambda1 > 0 is described as [5e-324, 200]: the same set of doubles as (0, 200]."""
+    node = ros.add(SpeedSurfaceNode(context=ros.context))
+    rng = node.describe_parameter("lambda1").floating_point_range[0]
+    assert rng.from_value == math.nextafter(0.0, 1.0) and rng.to_value == 200.0
 
-    From 37 deg the stepper closes at 12 steps (10.8 deg) per sample: 4 samples
-    reach the 0.926 deg stop.  A later valid sample does not re-enable it.
+
+def _set_request(name, value: ParameterValue):
+    return SetParameters.Request(parameters=[ParameterMsg(name=name, value=value)])
+
+
+def test_malformed_parameter_requests_are_answered_not_raised(ros):
+    """Type 99, an empty name, a million-element array: each answered with a failure; the node
+    lives on and still takes a valid change."""
+    node = ros.add(SpeedSurfaceNode(context=ros.context))
+    client = ros.node.create_client(SetParameters, "/speed_surface/set_parameters")
+    assert ros.spin_until(client.service_is_ready, 5.0)
+    replies = []
+    for request in (
+        _set_request("lambda1", ParameterValue(type=99, double_value=3.0)),
+        _set_request("", ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=3.0)),
+        _set_request(
+            "table.times_s",
+            ParameterValue(
+                type=ParameterType.PARAMETER_DOUBLE_ARRAY, double_array_value=[0.0] * 10**6
+            ),
+        ),
+        _set_request(
+            "lambda1", ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=7.0)
+        ),
+    ):
+        future = client.call_async(request)
+        assert ros.spin_until(future.done, 10.0)
+        replies.append(future.result().results[0])
+    assert [r.successful for r in replies] == [False, False, False, True]
+    assert "invalid type 99" in replies[0].reason and "empty" in replies[1].reason
+    assert "array longer" in replies[2].reason
+    assert node.core.surface.lambda1 == 7.0
+
+
+def test_parameter_changes_are_rate_limited(ros):
+    """Beyond a burst of 20, changes faster than 10 a second are refused cheaply."""
+    node = ros.add(SpeedSurfaceNode(context=ros.context))
+    results = [
+        node._param_service._set(
+            [
+                ParameterMsg(
+                    name="lambda1",
+                    value=ParameterValue(
+                        type=ParameterType.PARAMETER_DOUBLE, double_value=10.0 + i * 0.01
+                    ),
+                )
+            ]
+        )
+        for i in range(100)
+    ]
+    accepted = sum(r.successful for r in results)
+    assert 20 <= accepted <= 22
+    assert "too many" in results[-1].reason
+
+
+def test_start_up_configuration_is_checked(tmp_path, ros):
+    """A misspelt key in the node's own section stops it with the key's name (exit 2 in main)."""
+    path = tmp_path / "p.yaml"
+    path.write_text("/**/speed_surface:\n  ros__parameters:\n    lamda1: 3.0\n")
+    with pytest.raises(ConfigurationError, match="unknown parameter 'lamda1'"):
+        SpeedSurfaceNode(param_files=[str(path)], context=ros.context)
+
+
+def manifold_sample(feed, stamp, mass_des, plate_deg=37.0, w=314.16, mass=0.0028):
+    feed.send("sensor_filters/state", stamp, filtered(w, mass))
+    speed_state = dict.fromkeys(TOPICS["speed_surface/state"].signals, 0.0)
+    speed_state.update(mass_des_kg=mass_des, torque_des_nm=67.7, ct_hat=1.0)
+    feed.send("speed_surface/state", stamp, speed_state)
+    feed.send("engine/throttle_position", stamp, {"plate_rad": plate_deg * DEG})
+
+
+def test_actuator_lifecycle_trip_and_rearm(ros):
+    """Managed actuator: inactive answers with the safe angle; active enables bumpless on the first
+    valid sample; a NaN is an error transition to unconfigured (plate to 0.926 deg, 4 samples from
+    37 deg at 10.8 deg each); valid samples do not re-enable it; configure + activate does.
+
+    Real time: every sample is stamped with the clock, as the plant stamps them.
     """
     node = ros.add(ManifoldSurfaceNode(context=ros.context))
-    cmds = collect(ros, JointState, itf.COMMAND)
-    filt = publisher(ros, JointState, itf.FILTERED)
-    speed_state = publisher(ros, JointState, itf.SPEED_STATE)
-    plate = publisher(ros, JointState, itf.THROTTLE_POSITION)
-    w, mass = 314.16, 0.0028
-    p_m = float(MAPS.pressure(mass, 300.0))
-    # real time: samples are stamped with the clock, or the stale-input watchdog would trip
-    start = ros.node.get_clock().now().nanoseconds
+    feed = Feed(ros)
+    cmds = feed.collect("throttle/command")
 
-    def sample(k, mass_des):
-        stamp = start + k * 12_000_000
-        filt.publish(itf.signals(stamp, itf.FILTERED_SIGNALS, [w, mass, p_m, 300.0, w]))
-        values = [0.0, 67.7, mass_des, 0.0, 0.06, w, w, 0.0, 1.0, 0.0]
-        speed_state.publish(itf.signals(stamp, itf.SPEED_STATE_SIGNALS, values))
-        plate.publish(itf.joint(stamp, itf.THROTTLE_PLATE, position=math.radians(37.0)))
+    def sample(mass_des, plate_deg=37.0):
+        count = len(cmds)
+        manifold_sample(feed, feed.now(), mass_des, plate_deg)
+        assert ros.spin_until(lambda: len(cmds) > count)
+        return cmds[-1][1]["plate_rad"] / DEG
 
-    sample(0, mass)
-    assert ros.spin_until(lambda: len(cmds) == 1)
-    assert node.enabled
-    assert abs(math.degrees(itf.joint_value(cmds[0], itf.THROTTLE_PLATE, "position")) - 37.0) < 11.0
-    for k in range(1, 6):
-        sample(k, float("nan"))
-    assert ros.spin_until(lambda: len(cmds) == 6)
-    angles = [math.degrees(itf.joint_value(m, itf.THROTTLE_PLATE, "position")) for m in cmds]
-    assert angles[5] == pytest.approx(0.926, abs=1e-9)
-    assert not node.enabled and node._health[0] == "ERROR"
-    sample(6, mass)
-    assert ros.spin_until(lambda: len(cmds) == 7)
-    assert math.degrees(itf.joint_value(cmds[6], itf.THROTTLE_PLATE, "position")) == pytest.approx(0.926)
+    assert node.lifecycle_state == "unconfigured"
+    node.trigger_configure()
+    assert node.lifecycle_state == "inactive"
+    assert sample(0.0028) < 37.0  # inactive: heading for the safe angle
+    node.trigger_activate()
+    assert abs(sample(0.0028) - 37.0) < 11.0 and node.core.supervisor.enabled
+    angles = [sample(float("nan")) for _ in range(5)]
+    assert node.lifecycle_state == "unconfigured" and "non-finite" in node.trip_reason
+    assert angles[4] == pytest.approx(0.926, abs=1e-9)
+    assert sample(0.0028) == pytest.approx(0.926, abs=1e-9)
+    node.trigger_configure()
+    node.trigger_activate()
+    sample(0.0028, plate_deg=0.926)
+    assert node.core.supervisor.enabled and node.trip_reason is None
 
 
 def test_adaptation_node_raises_ct_for_positive_s1(ros):
-    """Modified law: dCt/dt = a1*S1*(T_L/J_e)/Ct; one 12 ms step at S1 = 5 rad/s adds 5e-4*5*193.4*0.012."""
-    node = ros.add(AdaptationNode(context=ros.context, parameter_overrides=[
-        Parameter("ct.law", value="modified")]))
-    assert node.ct.law == "modified"
-    out = collect(ros, JointState, itf.ESTIMATES)
-    sp = publisher(ros, JointState, itf.SPEED_STATE)
-    mf = publisher(ros, JointState, itf.MANIFOLD_STATE)
-    sp.publish(itf.signals(0, itf.SPEED_STATE_SIGNALS, [5.0, 67.7, 0.0026, 0, 0.06, 314, 314, 0, 1, 0]))
-    mf.publish(itf.signals(0, itf.MANIFOLD_STATE_SIGNALS, [0, 0.0026, 0, 0.045, 0.045, 0.6, 0.6, 0.18, 0, 1]))
+    """Modified law: dCt/dt = a1*S1*(T_L/J_e)/Ct.
+
+    One 12 ms step at S1 = 5 rad/s adds 5e-4*5*193.4*0.012.
+    """
+    node = ros.add(
+        AdaptationNode(
+            context=ros.context, parameter_overrides=[Parameter("ct.law", value="modified")]
+        )
+    )
+    assert node.core.ct.law == "modified"
+    feed = Feed(ros)
+    out = feed.collect("adaptation/estimates")
+    sp = dict.fromkeys(TOPICS["speed_surface/state"].signals, 0.0)
+    sp.update(s1_rad_s=5.0, torque_des_nm=67.7)
+    mf = dict.fromkeys(TOPICS["manifold_surface/state"].signals, 0.0)
+    mf.update(flow_in_des_kg_s=0.045, enabled=1.0, max_hat_kg_s=0.18)
+    now = feed.now()
+    feed.send("speed_surface/state", now, sp)
+    feed.send("manifold_surface/state", now, mf)
     assert ros.spin_until(lambda: len(out) == 1)
-    ct = itf.read_signals(out[0])["ct_hat"]
-    assert ct == pytest.approx(1.0 + 5e-4 * 5.0 * (67.7 / 0.35) * 0.012, rel=1e-9)
+    assert out[0][1]["ct_hat"] == pytest.approx(1.0 + 5e-4 * 5.0 * (67.7 / 0.35) * 0.012, rel=1e-9)
+
+
+def test_mixins_do_not_shadow_rclpy_attributes(ros):
+    """Our node plumbing overwrites nothing rclpy's Node or LifecycleNode keeps itself.
+
+    (A dict named ``_guards`` once replaced rclpy's list of guard conditions
+    and broke ``destroy_node``.)  Every attribute rclpy sets keeps its type.
+    """
+    import rclpy.lifecycle
+    import rclpy.node
+
+    plain = ros.add(SensorFiltersNode(context=ros.context))
+    managed = ros.add(ManifoldSurfaceNode(context=ros.context))
+    for node, base in ((plain, rclpy.node.Node), (managed, rclpy.lifecycle.LifecycleNode)):
+        reference = base("reference_" + type(node).__name__.lower(), context=ros.context)
+        theirs = {k: type(v) for k, v in vars(reference).items()}
+        reference.destroy_node()
+        changed = {
+            k
+            for k, v in vars(node).items()
+            if k in theirs and type(v) is not theirs[k] and k != "_Node__executor_weakref"
+        }  # set once the node joins an executor
+        assert changed == set()

@@ -1,8 +1,10 @@
-"""Safety: the fault campaign's fast cases through the real graph, and fuzzed node inputs.
+"""Safety: the fault campaign's fast cases through the real graph, and fuzzed inputs of the cores.
 
 The campaign's slow, real-time cases (stale sensors, out-of-order stamps, node
-kills, recorder SIGKILL, CPU load) run with ``python -m throttle_bringup.faults``.
+kills, recorder SIGKILL, CPU load) run with ``python -m throttle_bringup.faults``;
+the attacks with ``python -m throttle_bringup.attacks``.
 """
+
 import math
 
 import numpy as np
@@ -10,117 +12,174 @@ import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
 from throttle_bringup.faults import run_campaign
+from throttle_core.config import load_scenario
+from throttle_core.processors import (
+    AdaptationCore,
+    ManifoldSurfaceCore,
+    SensorFiltersCore,
+    SpeedSurfaceCore,
+)
+from throttle_core.registry import TOPICS
 from throttle_nodes import interfaces as itf
-from throttle_nodes.adaptation import AdaptationNode
-from throttle_nodes.manifold_surface import ManifoldSurfaceNode
-from throttle_nodes.sensor_filters import SensorFiltersNode
-from throttle_nodes.speed_surface import SpeedSurfaceNode
-
-from rosutil import Ros
 
 SAFE = math.radians(0.926)
 OPEN = math.radians(79.56)
+PARAMS = load_scenario("fig09_experiment_1hz").params
 
 
 def test_fast_fault_cases(tmp_path):
-    """NaN speed and 3 bar pressure: safe command within 3 periods (36 ms), in fact in the
-    fault's own sample; a negative lambda1 or a non-monotonic map: the node refuses to start
-    and the run fails with the reason; recorder SIGTERM: a complete bag."""
+    """NaN speed and 3 bar pressure meet an armed actuator and are safe in the fault's own sample
+    (0 ms, within the 36 ms of 3 periods); the plate is commanded closed within 48 ms (37 deg at
+    10.8 deg a period: 4 periods); lambda1 = -10 and a broken map are refused with the reason;
+    a recorder stopped by SIGTERM leaves a complete bag."""
     rows = {r["case"]: r for r in run_campaign(fast=True, out=tmp_path, progress=False)}
-    assert set(rows) == {"nan_speed", "pressure_out_of_range", "bad_parameter", "bad_map",
-                         "recorder_sigterm"}
+    assert set(rows) == {
+        "nan_speed",
+        "pressure_out_of_range",
+        "bad_parameter",
+        "bad_map",
+        "recorder_sigterm",
+    }
     for name, row in rows.items():
         assert row["pass"], (name, row)
     for name in ("nan_speed", "pressure_out_of_range"):
-        assert rows[name]["safe_cmd_ms"] <= 36.0
-        # the stepper slews 10.8 deg a period: closed within ceil(plate/10.8) periods of the fault
-        assert rows[name]["closed_ms"] <= 6 * 12.0
+        assert rows[name]["armed"]
+        assert rows[name]["safe_cmd_ms"] == 0.0
+        assert rows[name]["closed_ms"] <= 4 * 12.0
+
+
+values = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True, width=64),
+    st.sampled_from([0.0, -1.0, 1e-300, 1e300, -1e300, 314.0, 0.003, 48000.0]),
+)
+FUZZ = settings(
+    max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
 
 
 @pytest.fixture(scope="module")
-def ros():
-    r = Ros()
-    yield r
-    r.close()
-
-
-@pytest.fixture(scope="module")
-def nodes(ros):
-    return {"filters": ros.add(SensorFiltersNode(context=ros.context)),
-            "speed": ros.add(SpeedSurfaceNode(context=ros.context)),
-            "manifold": ros.add(ManifoldSurfaceNode(context=ros.context)),
-            "adaptation": ros.add(AdaptationNode(context=ros.context))}
-
-
-values = st.one_of(st.floats(allow_nan=True, allow_infinity=True, width=64),
-                   st.sampled_from([0.0, -1.0, 1e-300, 1e300, -1e300, 314.0, 0.003, 48000.0]))
-FUZZ = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+def cores():
+    return {
+        "filters": SensorFiltersCore(PARAMS["sensor_filters"]),
+        "speed": SpeedSurfaceCore(PARAMS["speed_surface"]),
+        "manifold": ManifoldSurfaceCore(PARAMS["manifold_surface"]),
+        "adaptation": AdaptationCore(PARAMS["adaptation"]),
+    }
 
 
 @FUZZ
-@given(speed=values, pressure=values, temperature=values, step=st.integers(0, 10 ** 6))
-def test_fuzz_sensor_filters(nodes, speed, pressure, temperature, step):
+@given(speed=values, pressure=values, temperature=values)
+def test_fuzz_sensor_filters(cores, speed, pressure, temperature):
     """Any measurement: no exception; the output is finite and physical, or all NaN."""
-    node = nodes["filters"]
-    out = []
-    node.pub.publish = out.append
-    stamp = (node.sync.last_stamp or 0) + 12_000_000 * (1 + step % 3)
-    node.sample_callback(stamp, {"speed": speed, "pressure": pressure, "temperature": temperature})
-    position = np.array(out[-1].position)
+    out = cores["filters"].step(
+        0,
+        {
+            "engine/speed": {"speed_rad_s": speed},
+            "engine/manifold_pressure": {"pressure_pa": pressure},
+            "engine/manifold_temperature": {"temperature_k": temperature},
+        },
+    )
+    position = np.array(list(out["sensor_filters/state"].values()))
     assert np.all(np.isfinite(position)) or np.all(np.isnan(position))
+
+
+def _filtered(v):
+    return dict(zip(TOPICS["sensor_filters/state"].signals, v))
 
 
 @FUZZ
 @given(filtered=st.lists(values, min_size=5, max_size=5), w_des=values, a_des=values, ct=values)
-def test_fuzz_speed_surface(nodes, filtered, w_des, a_des, ct):
+def test_fuzz_speed_surface(cores, filtered, w_des, a_des, ct):
     """Any filtered state, reference and estimate: no exception; m_a_des finite and inside the
     map, or NaN (which the actuator treats as a fault)."""
-    from test_nodes import reference_msg
-    node = nodes["speed"]
-    out = []
-    node.pub.publish = out.append
-    node.process(0, {"filtered": itf.signals(0, itf.FILTERED_SIGNALS, filtered),
-                     "reference": reference_msg(0, w_des, a_des)}, ct)
-    mass = itf.read_signals(out[-1])["mass_des_kg"]
-    grid = node.maps.mass_grid
+    core = cores["speed"]
+    out = core.step(
+        0,
+        {
+            "sensor_filters/state": _filtered(filtered),
+            "speed_reference": {"speed_rad_s": w_des, "accel_rad_s2": a_des},
+            "adaptation/estimates": {
+                "ct_hat": ct,
+                "max_hat_kg_s": 0.18,
+                "mean_flow_in_des_kg_s": 0.0,
+            },
+        },
+    )
+    mass = out["speed_surface/state"]["mass_des_kg"]
+    grid = core.maps.mass_grid
     assert math.isnan(mass) or grid[0] <= mass <= grid[-1]
 
 
 @FUZZ
-@given(filtered=st.lists(values, min_size=5, max_size=5), mass_des=values, plate=values, max_hat=values)
-def test_fuzz_manifold_surface_never_commands_unsafe(nodes, filtered, mass_des, plate, max_hat):
+@given(
+    filtered=st.lists(values, min_size=5, max_size=5), mass_des=values, plate=values, max_hat=values
+)
+def test_fuzz_manifold_surface_never_commands_unsafe(cores, filtered, mass_des, plate, max_hat):
     """Any inputs: no exception, the command stays between the plate stops, and after any
     non-finite input the plate only moves towards the safe angle (never opens)."""
-    node = nodes["manifold"]
-    cmds = []
-    node.command_pub.publish = cmds.append
-    node.state_pub.publish = lambda msg: None
-    before = float(node.stepper.angle[0])
-    speed_state = [0.0, 67.7, mass_des, 0.0, 0.06, 314.0, 314.0, 0.0, 1.0, 0.0]
-    node.process(0, {"filtered": itf.signals(0, itf.FILTERED_SIGNALS, filtered),
-                     "speed_state": itf.signals(0, itf.SPEED_STATE_SIGNALS, speed_state),
-                     "plate": itf.joint(0, itf.THROTTLE_PLATE, position=plate)}, max_hat)
-    command = itf.joint_value(cmds[-1], itf.THROTTLE_PLATE, "position")
+    core = cores["manifold"]
+    core.activate()
+    before = core.stepper.angle
+    speed_state = dict.fromkeys(TOPICS["speed_surface/state"].signals, 0.0)
+    speed_state["mass_des_kg"] = mass_des
+    out = core.step(
+        0,
+        {
+            "sensor_filters/state": _filtered(filtered),
+            "speed_surface/state": speed_state,
+            "engine/throttle_position": {"plate_rad": plate},
+            "adaptation/estimates": {
+                "ct_hat": 1.0,
+                "max_hat_kg_s": max_hat,
+                "mean_flow_in_des_kg_s": 0.0,
+            },
+        },
+    )
+    command = out["throttle/command"]["plate_rad"]
     assert SAFE - 1e-12 <= command <= OPEN + 1e-12
-    inputs = [*filtered, mass_des, plate, max_hat]
-    if not all(math.isfinite(v) for v in inputs):
+    if not all(math.isfinite(v) for v in [*filtered, mass_des, plate, max_hat]):
         assert command <= before + 1e-12
-        assert not node.enabled
+        assert not core.supervisor.enabled
 
 
 @FUZZ
 @given(s1=values, torque=values, s2=values, flow=values, saturated=values)
-def test_fuzz_adaptation_stays_in_bounds(nodes, s1, torque, s2, flow, saturated):
-    """Any surfaces and regressors, at any gain sign: the estimates stay inside their bounds."""
-    node = nodes["adaptation"]
-    node.ct.configure(law="original", gain=1.0, min_ratio=0.3, max_ratio=2.0)
-    node.max.configure(law="modified", gain=1e6, min_ratio=0.3, max_ratio=2.0)
-    out = []
-    node.pub.publish = out.append
-    sp = [s1, torque, 0.0026, 0.0, 0.06, 314.0, 314.0, 0.0, 1.0, 0.0]
-    mf = [s2, 0.0026, 0.0, 0.045, flow, 0.6, 0.6, 0.18, saturated, 1.0]
-    node.sample_callback(0, {"speed_state": itf.signals(0, itf.SPEED_STATE_SIGNALS, sp),
-                             "manifold_state": itf.signals(0, itf.MANIFOLD_STATE_SIGNALS, mf)})
-    est = itf.read_signals(out[-1])
+def test_fuzz_adaptation_stays_in_bounds(cores, s1, torque, s2, flow, saturated):
+    """Any surfaces and regressors, at any gain: the estimates stay inside their bounds."""
+    core = cores["adaptation"]
+    core.ct.configure(law="original", gain=1.0, min_ratio=0.3, max_ratio=2.0)
+    core.max.configure(law="modified", gain=1e6, min_ratio=0.3, max_ratio=2.0)
+    sp = dict.fromkeys(TOPICS["speed_surface/state"].signals, 0.0)
+    sp.update(s1_rad_s=s1, torque_des_nm=torque)
+    mf = dict.fromkeys(TOPICS["manifold_surface/state"].signals, 0.0)
+    mf.update(s2_kg=s2, flow_in_des_kg_s=flow, saturated=saturated, enabled=1.0)
+    est = core.step(0, {"speed_surface/state": sp, "manifold_surface/state": mf})[
+        "adaptation/estimates"
+    ]
     assert 0.3 - 1e-12 <= est["ct_hat"] <= 2.0 + 1e-12
     assert 0.3 * 0.18 - 1e-12 <= est["max_hat_kg_s"] <= 2.0 * 0.18 + 1e-12
+
+
+names = st.lists(
+    st.sampled_from(
+        ["crankshaft", "throttle_plate", "s1_rad_s", "ct_hat", "", "max_hat_kg_s", "x" * 300]
+    ),
+    max_size=8,
+)
+floats = st.lists(st.floats(allow_nan=True, allow_infinity=True), max_size=8)
+
+
+@FUZZ
+@given(names=names, position=floats, velocity=floats)
+def test_fuzz_codecs_refuse_malformed_joint_states(names, position, velocity):
+    """Any JointState on a joint or signal topic decodes to the declared signals or is refused with
+    InvalidMessage; nothing else escapes (the node counts the refusal and goes on)."""
+    for topic in ("engine/speed", "throttle/command", "adaptation/estimates"):
+        codec = itf.codec(topic)
+        msg = codec.msg_class()
+        msg.name, msg.position, msg.velocity = names, position, velocity
+        try:
+            _, decoded = codec.decode(msg)
+        except itf.InvalidMessage:
+            continue
+        assert set(TOPICS[topic].signals) <= set(decoded)

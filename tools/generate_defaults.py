@@ -9,6 +9,7 @@ checks that the committed file is this script's output.
 
 Usage: ``python tools/generate_defaults.py [OUTPUT]`` (default: config/defaults.yaml).
 """
+
 import sys
 from pathlib import Path
 
@@ -76,9 +77,13 @@ def defaults_yaml() -> str:
             if p.name in shared and p.name not in seen:
                 seen.add(p.name)
                 shared_params.append(p)
-    lines = [HEADER.rstrip(), "/**:", "  ros__parameters:",
-             "    use_sim_time: true  # timing mode of the whole graph: true = deterministic "
-             "lock-step on the plant's /clock, false = real time"]
+    lines = [
+        HEADER.rstrip(),
+        "/**:",
+        "  ros__parameters:",
+        "    use_sim_time: true  # timing mode of the whole graph: true = deterministic "
+        "lock-step on the plant's /clock, false = real time",
+    ]
     _emit(_tree(shared_params), 4, lines)
     sections = [(spec.name, spec.schema) for spec in NODES.values()] + list(SECTIONS.items())
     for name, schema in sections:

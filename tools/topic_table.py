@@ -1,25 +1,57 @@
 #!/usr/bin/env python3
-"""Print the graph's topic table (markdown) from throttle_nodes.interfaces.TOPICS.
+"""Print the graph's topic table (markdown) from the registry of topics and nodes.
 
-The README carries its output between the ``topic-table`` markers; a test
-checks that the two agree.  Usage: ``python tools/topic_table.py``.
+Publishers and subscribers come from the nodes' declared inputs and outputs
+(``throttle_core.registry``), QoS from the topic's kind.  The README carries
+the output between the ``topic-table`` markers; a test checks that the two
+agree.  Usage: ``python tools/topic_table.py``.
 """
+
 import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path[:0] = [str(ROOT / "src" / "throttle_nodes"), str(ROOT / "src" / "throttle_core")]
-from throttle_nodes.interfaces import TOPICS  # noqa: E402
+sys.path.insert(0, str(ROOT / "src" / "throttle_core"))
+from throttle_core.registry import NODES, QOS, TOPICS, publishers, subscribers  # noqa: E402
+
+LAYOUT = {
+    "signals": "named signals: {}",
+    "joint_velocity": "name=[{joint}], velocity: {}",
+    "joint_position": "name=[{joint}], position: {}",
+    "pressure": "fluid_pressure: {}",
+    "temperature": "temperature: {}",
+    "trajectory": "joint [{joint}]: {}",
+    "clock": "clock",
+    "diagnostics": "status per node",
+}
+
+
+def _who(names):
+    return ", ".join(names) if names else "-"
 
 
 def table() -> str:
-    lines = ["| topic | type | fields, units | rate | QoS | publisher | subscribers |",
-             "|---|---|---|---|---|---|---|"]
-    for t in TOPICS:
-        lines.append(f"| `{t.name}` | `{t.msg_type}` | {t.fields} | {t.rate} | {t.qos} | "
-                     f"{t.publisher} | {t.subscribers} |")
+    """The markdown table."""
+    lines = [
+        "| topic | type | signals (unit in the name) | rate | QoS | publisher | subscribers |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for t in TOPICS.values():
+        reliability, durability, depth = QOS[t.qos]
+        signals = LAYOUT[t.layout].format(", ".join(t.signals), joint=t.joint)
+        if t.name == "/clock":
+            pubs, subs = ["engine_plant (lock-step)"], ["every node (use_sim_time)", "recorder"]
+        elif t.name == "/diagnostics":
+            pubs, subs = ["every node"], ["engine_plant (start gate)", "recorder", "monitoring"]
+        else:
+            pubs, subs = publishers(t.name), subscribers(t.name)
+        lines.append(
+            f"| `{t.name}` | `{t.msg_type}` | {signals}; {t.description} | {t.rate} | "
+            f"{reliability}, {durability}, keep-last {depth} | {_who(pubs)} | {_who(subs)} |"
+        )
     return "\n".join(lines)
 
 
 if __name__ == "__main__":
     print(table())
+    print(f"\n{len(TOPICS)} topics, {len(NODES)} nodes")

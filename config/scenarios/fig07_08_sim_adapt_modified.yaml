@@ -4,6 +4,9 @@
 # no sensor noise, no speed filter, a fine ideal actuator.
 /**:
   ros__parameters:
+    stepper:                          # a fine, fast ideal actuator (also the plant driver's
+      step_deg: 0.01                  # plausibility limit: one place, /**)
+      max_rate_deg_s: 9000.0
     speed_filter_time_constant_s: 0.0
 /**/engine_plant:
   ros__parameters:
@@ -21,9 +24,6 @@
 /**/manifold_surface:
   ros__parameters:
     mass_filter_time_constant_s: 0.0  # no noise to filter: backward difference for mdot_a_des
-    stepper:
-      step_deg: 0.01
-      max_rate_deg_s: 9000.0
 /**/adaptation:
   ros__parameters:
     ct:

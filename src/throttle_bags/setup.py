@@ -1,4 +1,5 @@
 """ament_python package: recorder, bag reading, analysis, figures, replay and re-run."""
+
 import sys
 from pathlib import Path
 
@@ -6,7 +7,7 @@ from setuptools import find_packages, setup
 
 try:
     from throttle_core.registry import NODES
-except ImportError:                      # building from the source tree without an install
+except ImportError:  # building from the source tree without an install
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "throttle_core"))
     from throttle_core.registry import NODES
 
@@ -26,8 +27,12 @@ setup(
     maintainer_email="maintainers@example.org",
     description="Bags of the throttle-control graph: recorder, analysis, figures, replay",
     license="Apache-2.0",
-    entry_points={"console_scripts": [
-        *(spec.entry_point for spec in NODES.values() if spec.package == PACKAGE),
-        "play = throttle_bags.play:main", "rerun = throttle_bags.rerun:main",
-        "offline_bag = throttle_bags.offline_bag:main"]},
+    entry_points={
+        "console_scripts": [
+            *(spec.entry_point for spec in NODES.values() if spec.package == PACKAGE),
+            "play = throttle_bags.play:main",
+            "rerun = throttle_bags.rerun:main",
+            "offline_bag = throttle_bags.offline_bag:main",
+        ]
+    },
 )

@@ -1,4 +1,5 @@
 """ament_python package: launch files, the plain-Python runner, fault and paper campaigns."""
+
 from setuptools import find_packages, setup
 
 PACKAGE = "throttle_bringup"
@@ -10,8 +11,10 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
-        (f"share/{PACKAGE}/launch", ["launch/throttle_graph.launch.py",
-                                     "launch/vehicles.launch.py"]),
+        (
+            f"share/{PACKAGE}/launch",
+            ["launch/throttle_graph.launch.py", "launch/vehicles.launch.py"],
+        ),
     ],
     install_requires=["setuptools"],
     zip_safe=True,
@@ -19,7 +22,11 @@ setup(
     maintainer_email="maintainers@example.org",
     description="Bring-up of the sliding-mode throttle-control graph",
     license="Apache-2.0",
-    entry_points={"console_scripts": ["run_graph = throttle_bringup.run:main",
-                                      "faults = throttle_bringup.faults:main",
-                                      "paper = throttle_bringup.paper:main"]},
+    entry_points={
+        "console_scripts": [
+            "run_graph = throttle_bringup.run:main",
+            "faults = throttle_bringup.faults:main",
+            "paper = throttle_bringup.paper:main",
+        ]
+    },
 )

@@ -1,4 +1,5 @@
 """ament_python package: the pure numerical core (no rclpy), and the configuration it reads."""
+
 from pathlib import Path
 
 from setuptools import find_packages, setup

@@ -3,6 +3,7 @@
 The executables come from the registry of nodes (``throttle_core.registry``):
 one per node of this package, plus ``throttle_container``, which hosts several.
 """
+
 import sys
 from pathlib import Path
 
@@ -10,7 +11,7 @@ from setuptools import find_packages, setup
 
 try:
     from throttle_core.registry import NODES
-except ImportError:                      # building from the source tree without an install
+except ImportError:  # building from the source tree without an install
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "throttle_core"))
     from throttle_core.registry import NODES
 
@@ -30,7 +31,10 @@ setup(
     maintainer_email="maintainers@example.org",
     description="rclpy nodes of the sliding-mode throttle-control graph",
     license="Apache-2.0",
-    entry_points={"console_scripts": [
-        *(spec.entry_point for spec in NODES.values() if spec.package == PACKAGE),
-        "throttle_container = throttle_nodes.process:container_main"]},
+    entry_points={
+        "console_scripts": [
+            *(spec.entry_point for spec in NODES.values() if spec.package == PACKAGE),
+            "throttle_container = throttle_nodes.process:container_main",
+        ]
+    },
 )

@@ -4,15 +4,18 @@
 /**/engine_plant:
   ros__parameters:
     duration_s: 2.0
-    lockstep: true
-    start_subscribers: 7
-    use_sim_time: false
+    start_nodes: sensor_filters,speed_reference,speed_surface,manifold_surface,adaptation,recorder
+    use_sim_time: true
+/**/lifecycle_manager:
+  ros__parameters:
+    node_names: manifold_surface,engine_plant
+    use_sim_time: true
 /**/manifold_surface:
   ros__parameters:
     use_sim_time: true
 /**/recorder:
   ros__parameters:
-    bag_path: bags/reference/bag
+    bag_path: /work/main/bags/reference/bag
     storage: mcap
     use_sim_time: true
 /**/sensor_filters:

@@ -8,6 +8,7 @@ run is to be trusted: the actuator must have been tracking until the end
 every sample; a run that fails any of these is DEGRADED, with the reasons,
 whatever its tracking error.
 """
+
 from __future__ import annotations
 
 import json
@@ -45,9 +46,13 @@ def run_metrics(run, scenario) -> dict:
     t = run.t
     settle = scenario.settle_time
     plant = scenario.params["engine_plant"]
-    out = {"scenario": scenario.name, "samples": int(t.size), "settle_time_s": settle,
-           "duration_s": float(t[-1] + scenario.sample_period) if t.size else 0.0,
-           "tracking": tracking(run, settle)}
+    out = {
+        "scenario": scenario.name,
+        "samples": int(t.size),
+        "settle_time_s": settle,
+        "duration_s": float(t[-1] + scenario.sample_period) if t.size else 0.0,
+        "tracking": tracking(run, settle),
+    }
     s1 = run.signal("speed_surface/state", "s1_rad_s")
     if np.isfinite(s1).any():
         ok = np.isfinite(s1)
@@ -57,14 +62,21 @@ def run_metrics(run, scenario) -> dict:
     if np.isfinite(s2).any():
         ok = np.isfinite(s2)
         out["s2"] = m.surface_stats(t[ok], s2[ok], settle)
-    for name, signal, truth in (("ct_hat", "ct_hat", plant["plant.ct"]),
-                                ("max_hat", "max_hat_kg_s", plant["plant.max_kg_s"])):
+    for name, signal, truth in (
+        ("ct_hat", "ct_hat", plant["plant.ct"]),
+        ("max_hat", "max_hat_kg_s", plant["plant.max_kg_s"]),
+    ):
         est = run.signal("adaptation/estimates", signal)
         if np.isfinite(est).any():
             conv = m.convergence(t, est, truth, band=0.10)
-            out[name] = {"final": float(est[-1]), "truth": truth, "final_ratio": conv["final_ratio"],
-                         "time_to_10pct_s": conv["time_s"], "min": float(np.nanmin(est)),
-                         "max": float(np.nanmax(est))}
+            out[name] = {
+                "final": float(est[-1]),
+                "truth": truth,
+                "final_ratio": conv["final_ratio"],
+                "time_to_10pct_s": conv["time_s"],
+                "min": float(np.nanmin(est)),
+                "max": float(np.nanmax(est)),
+            }
     command = run.signal("throttle/command", "plate_rad")
     if np.isfinite(command).any():
         out["throttle"] = m.throttle_activity(t, command, settle)
@@ -106,8 +118,13 @@ def outcome(run, controller: str = "sliding", expected_samples: int | None = Non
     limp_samples = int(np.nansum(limp > 0.5))
     if limp_samples:
         reasons.append(f"the throttle driver was in limp-home for {limp_samples} sample(s)")
-    return {"ok": not reasons, "reasons": reasons, "trips": trips, "stalled_s": stalled,
-            "limp_home_samples": limp_samples}
+    return {
+        "ok": not reasons,
+        "reasons": reasons,
+        "trips": trips,
+        "stalled_s": stalled,
+        "limp_home_samples": limp_samples,
+    }
 
 
 def diagnostics_summary(data: dict) -> dict:
@@ -119,19 +136,32 @@ def diagnostics_summary(data: dict) -> dict:
     return out
 
 
-COLUMNS = [("source", "run"), ("scenario", "scenario"), ("rms_rpm", "RMS [rpm]"),
-           ("peak_rpm", "peak [rpm]"), ("mean_rpm", "mean [rpm]"), ("s1_rms_rpm", "S1 RMS [rpm]"),
-           ("ct_final", "Ct_hat end"), ("max_final", "MAX_hat end [kg/s]"), ("samples", "samples"),
-           ("outcome", "outcome")]
+COLUMNS = [
+    ("source", "run"),
+    ("scenario", "scenario"),
+    ("rms_rpm", "RMS [rpm]"),
+    ("peak_rpm", "peak [rpm]"),
+    ("mean_rpm", "mean [rpm]"),
+    ("s1_rms_rpm", "S1 RMS [rpm]"),
+    ("ct_final", "Ct_hat end"),
+    ("max_final", "MAX_hat end [kg/s]"),
+    ("samples", "samples"),
+    ("outcome", "outcome"),
+]
 
 
 def table_row(source: str, metrics: dict) -> dict:
     """One row of the error table."""
-    return {"source": source, "scenario": metrics["scenario"], "samples": metrics["samples"],
-            **metrics["tracking"], "s1_rms_rpm": metrics.get("s1", {}).get("rms_rpm", math.nan),
-            "ct_final": metrics.get("ct_hat", {}).get("final", math.nan),
-            "max_final": metrics.get("max_hat", {}).get("final", math.nan),
-            "outcome": "OK" if metrics.get("outcome", {}).get("ok", True) else "DEGRADED"}
+    return {
+        "source": source,
+        "scenario": metrics["scenario"],
+        "samples": metrics["samples"],
+        **metrics["tracking"],
+        "s1_rms_rpm": metrics.get("s1", {}).get("rms_rpm", math.nan),
+        "ct_final": metrics.get("ct_hat", {}).get("final", math.nan),
+        "max_final": metrics.get("max_hat", {}).get("final", math.nan),
+        "outcome": "OK" if metrics.get("outcome", {}).get("ok", True) else "DEGRADED",
+    }
 
 
 def analyse_run(folder, scenario, print_table: bool = True, figure: bool = True) -> dict:
@@ -140,26 +170,37 @@ def analyse_run(folder, scenario, print_table: bool = True, figure: bool = True)
     data = read_bag(folder / "bag")
     run = aligned(data, scenario)
     metrics = run_metrics(run, scenario)
-    metrics["outcome"] = outcome(run, scenario.controller,
-                                 expected_samples=len(data["engine/ground_truth"]))
+    metrics["outcome"] = outcome(
+        run, scenario.controller, expected_samples=len(data["engine/ground_truth"])
+    )
     metrics["topics"] = {topic: len(sig) for topic, sig in sorted(data.items())}
     diag = diagnostics_summary(data)
     if "engine_plant" in diag:
-        metrics["timing"] = {k: float(v) for k, v in diag["engine_plant"].items()
-                             if k.startswith(("latency", "period", "missed", "samples", "late"))}
-    metrics["diagnostics"] = {k: {"level": v["level"], "message": v["message"]} for k, v in diag.items()}
+        metrics["timing"] = {
+            k: float(v)
+            for k, v in diag["engine_plant"].items()
+            if k.startswith(("latency", "period", "missed", "samples", "late"))
+        }
+    metrics["diagnostics"] = {
+        k: {"level": v["level"], "message": v["message"]} for k, v in diag.items()
+    }
     if figure:
         metrics["figure"] = str(plot_run(run, scenario, folder / f"{scenario.name}.png"))
     (folder / "metrics.json").write_text(json.dumps(metrics, indent=2, default=float) + "\n")
     if print_table:
-        print(f"Tracking error of the true speed after {scenario.settle_time:.1f} s, from the bag "
-              f"{folder / 'bag'}")
+        print(
+            f"Tracking error of the true speed after {scenario.settle_time:.1f} s, from the bag "
+            f"{folder / 'bag'}"
+        )
         print(table([table_row("graph", metrics)], COLUMNS))
         if "timing" in metrics:
             t = metrics["timing"]
-            print(f"sensor-to-throttle latency: median {t.get('latency_median_ms', math.nan):.2f} ms, "
-                  f"p99 {t.get('latency_p99_ms', math.nan):.2f} ms, "
-                  f"max {t.get('latency_max_ms', math.nan):.2f} ms")
+            print(
+                "sensor-to-throttle latency: median "
+                f"{t.get('latency_median_ms', math.nan):.2f} ms, "
+                f"p99 {t.get('latency_p99_ms', math.nan):.2f} ms, "
+                f"max {t.get('latency_max_ms', math.nan):.2f} ms"
+            )
         if not metrics["outcome"]["ok"]:
             print("DEGRADED: " + "; ".join(metrics["outcome"]["reasons"]))
         print(f"metrics: {folder / 'metrics.json'}")

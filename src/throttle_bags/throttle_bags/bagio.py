@@ -16,6 +16,7 @@ implementation) in the rosbag2 profile: schemas in ``ros2msg`` from the
 ``rosbags`` type store, channels carrying their offered QoS, CDR messages.
 ``sqlite3`` writes one file through ``rosbags`` (no splitting).
 """
+
 from __future__ import annotations
 
 import importlib
@@ -25,7 +26,14 @@ from pathlib import Path
 import numpy as np
 import yaml
 from mcap.writer import CompressionType, Writer as McapWriter
-from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
+from rosbags.interfaces import (
+    Qos,
+    QosDurability,
+    QosHistory,
+    QosLiveliness,
+    QosReliability,
+    QosTime,
+)
 from rosbags.rosbag2 import StoragePlugin, Writer as Rosbag2Writer
 from rosbags.rosbag2.metadata import dump_qos_v8, dump_qos_v9
 from rosbags.typesys import Stores, get_typestore
@@ -37,11 +45,17 @@ VERSION = 9
 
 def qos(reliable: bool, transient: bool, depth: int, keep_last: bool = True) -> Qos:
     """A QoS profile as bag metadata records it."""
-    return Qos(history=QosHistory.KEEP_LAST if keep_last else QosHistory.KEEP_ALL, depth=int(depth),
-               reliability=QosReliability.RELIABLE if reliable else QosReliability.BEST_EFFORT,
-               durability=QosDurability.TRANSIENT_LOCAL if transient else QosDurability.VOLATILE,
-               deadline=_ZERO, lifespan=_ZERO, liveliness=QosLiveliness.AUTOMATIC,
-               liveliness_lease_duration=_ZERO, avoid_ros_namespace_conventions=False)
+    return Qos(
+        history=QosHistory.KEEP_LAST if keep_last else QosHistory.KEEP_ALL,
+        depth=int(depth),
+        reliability=QosReliability.RELIABLE if reliable else QosReliability.BEST_EFFORT,
+        durability=QosDurability.TRANSIENT_LOCAL if transient else QosDurability.VOLATILE,
+        deadline=_ZERO,
+        lifespan=_ZERO,
+        liveliness=QosLiveliness.AUTOMATIC,
+        liveliness_lease_duration=_ZERO,
+        avoid_ros_namespace_conventions=False,
+    )
 
 
 #: The QoS the graph's topics offer (reliable, volatile, keep-last 10).
@@ -58,7 +72,9 @@ def compatible_qos(offered) -> tuple[bool, bool]:
     """
     offered = list(offered)
     reliable = bool(offered) and all(q.reliability == QosReliability.RELIABLE for q in offered)
-    transient = bool(offered) and all(q.durability == QosDurability.TRANSIENT_LOCAL for q in offered)
+    transient = bool(offered) and all(
+        q.durability == QosDurability.TRANSIENT_LOCAL for q in offered
+    )
     return reliable, transient
 
 
@@ -74,9 +90,19 @@ def type_name(msg) -> str:
     return f"{module[0]}/msg/{type(msg).__name__}"
 
 
-_NUMERIC = {"double": np.float64, "float": np.float32, "int8": np.int8, "uint8": np.uint8,
-            "int16": np.int16, "uint16": np.uint16, "int32": np.int32, "uint32": np.uint32,
-            "int64": np.int64, "uint64": np.uint64, "octet": np.uint8}
+_NUMERIC = {
+    "double": np.float64,
+    "float": np.float32,
+    "int8": np.int8,
+    "uint8": np.uint8,
+    "int16": np.int16,
+    "uint16": np.uint16,
+    "int32": np.int32,
+    "uint32": np.uint32,
+    "int64": np.int64,
+    "uint64": np.uint64,
+    "octet": np.uint8,
+}
 
 
 def to_rosbags(msg, msgtype: str | None = None):
@@ -94,7 +120,9 @@ def to_rosbags(msg, msgtype: str | None = None):
         value = getattr(msg, field)
         base = kind.split("<")[0].split("[")[0]
         if kind.startswith("sequence<") or "[" in kind:
-            inner = kind[len("sequence<"):-1] if kind.startswith("sequence<") else kind.split("[")[0]
+            inner = (
+                kind[len("sequence<") : -1] if kind.startswith("sequence<") else kind.split("[")[0]
+            )
             inner = inner.split(",")[0]
             if inner in _NUMERIC:
                 values[field] = np.asarray(value, dtype=_NUMERIC[inner])
@@ -126,7 +154,9 @@ class _McapFile:
     def __init__(self, path: Path):
         self.path = path
         self.stream = path.open("xb")
-        self.writer = McapWriter(self.stream, chunk_size=256 * 1024, compression=CompressionType.NONE)
+        self.writer = McapWriter(
+            self.stream, chunk_size=256 * 1024, compression=CompressionType.NONE
+        )
         self.writer.start(profile="ros2", library="throttle_bags")
         self.schemas: dict = {}
         self.channels: dict = {}
@@ -138,16 +168,19 @@ class _McapFile:
         if topic not in self.channels:
             if msgtype not in self.schemas:
                 text, _ = TYPESTORE.generate_msgdef(msgtype, ros_version=2)
-                self.schemas[msgtype] = self.writer.register_schema(msgtype, "ros2msg",
-                                                                    text.encode())
+                self.schemas[msgtype] = self.writer.register_schema(
+                    msgtype, "ros2msg", text.encode()
+                )
             self.channels[topic] = self.writer.register_channel(
-                topic, "cdr", self.schemas[msgtype], {"offered_qos_profiles": dump_qos_v8(offered)})
+                topic, "cdr", self.schemas[msgtype], {"offered_qos_profiles": dump_qos_v8(offered)}
+            )
             self.counts[topic] = 0
         return self.channels[topic]
 
     def write(self, channel_topic, time_ns, data):
-        self.writer.add_message(self.channels[channel_topic], log_time=time_ns, data=data,
-                                publish_time=time_ns)
+        self.writer.add_message(
+            self.channels[channel_topic], log_time=time_ns, data=data, publish_time=time_ns
+        )
         self.counts[channel_topic] += 1
         self.start_ns = time_ns if self.start_ns is None else min(self.start_ns, time_ns)
         self.end_ns = max(self.end_ns, time_ns)
@@ -172,7 +205,9 @@ class BagWriter:
     flush_ns : flush the open file after this much message time
     """
 
-    def __init__(self, path, storage: str = "mcap", split_ns: int = 0, flush_ns: int = 1_000_000_000):
+    def __init__(
+        self, path, storage: str = "mcap", split_ns: int = 0, flush_ns: int = 1_000_000_000
+    ):
         self.root = Path(path)
         self.storage = storage
         self.split_ns = int(split_ns)
@@ -183,15 +218,17 @@ class BagWriter:
             raise ValueError("split files need storage mcap (sqlite3 writes one file)")
         if self.root.exists():
             raise FileExistsError(f"{self.root} exists already, not overwriting")
-        self.topics: dict = {}               # topic -> (type, [Qos])
+        self.topics: dict = {}  # topic -> (type, [Qos])
         self.count = 0
-        self.closed: list[dict] = []         # per closed file: path, start, end, count, counts
+        self.closed: list[dict] = []  # per closed file: path, start, end, count, counts
         self.totals: dict = {}
         self._file = None
         self._sqlite = None
         self._flushed_ns: int | None = None
         if storage == "sqlite3":
-            self._sqlite = Rosbag2Writer(self.root, version=VERSION, storage_plugin=StoragePlugin.SQLITE3)
+            self._sqlite = Rosbag2Writer(
+                self.root, version=VERSION, storage_plugin=StoragePlugin.SQLITE3
+            )
             self._sqlite.open()
             self._sqlite_connections: dict = {}
         else:
@@ -217,7 +254,8 @@ class BagWriter:
         self.totals[topic] = 0
         if self._sqlite is not None:
             self._sqlite_connections[topic] = self._sqlite.add_connection(
-                topic, msgtype, typestore=TYPESTORE, offered_qos_profiles=list(offered))
+                topic, msgtype, typestore=TYPESTORE, offered_qos_profiles=list(offered)
+            )
         else:
             self._file.channel(topic, msgtype, list(offered))
 
@@ -236,8 +274,11 @@ class BagWriter:
         if self._sqlite is not None:
             self._sqlite.write(self._sqlite_connections[topic], time_ns, bytes(data))
             return
-        if self.split_ns > 0 and self._file.start_ns is not None and \
-                time_ns - self._file.start_ns >= self.split_ns:
+        if (
+            self.split_ns > 0
+            and self._file.start_ns is not None
+            and time_ns - self._file.start_ns >= self.split_ns
+        ):
             self._close_file()
             self._open()
         self._file.write(topic, time_ns, bytes(data))
@@ -249,8 +290,15 @@ class BagWriter:
 
     def _close_file(self):
         f = self._file
-        self.closed.append({"path": f.path.name, "start": f.start_ns or 0, "end": f.end_ns,
-                            "count": sum(f.counts.values()), "counts": dict(f.counts)})
+        self.closed.append(
+            {
+                "path": f.path.name,
+                "start": f.start_ns or 0,
+                "end": f.end_ns,
+                "count": sum(f.counts.values()),
+                "counts": dict(f.counts),
+            }
+        )
         f.close(yaml.safe_dump(self._metadata_dict(), sort_keys=False))
         self._file = None
         self._write_metadata()
@@ -265,28 +313,45 @@ class BagWriter:
             for topic, n in f["counts"].items():
                 counts[topic] = counts.get(topic, 0) + n
         return {
-            "version": VERSION, "storage_identifier": "mcap",
+            "version": VERSION,
+            "storage_identifier": "mcap",
             "duration": {"nanoseconds": (max(ends) - start) if ends else 0},
             "starting_time": {"nanoseconds_since_epoch": start},
             "message_count": sum(f["count"] for f in files),
             "topics_with_message_count": [
-                {"topic_metadata": {"name": topic, "type": msgtype, "serialization_format": "cdr",
-                                    "offered_qos_profiles": dump_qos_v9(offered),
-                                    "type_description_hash": TYPESTORE.hash_rihs01(msgtype)},
-                 "message_count": counts.get(topic, 0)}
-                for topic, (msgtype, offered) in self.topics.items()],
-            "compression_format": "", "compression_mode": "",
+                {
+                    "topic_metadata": {
+                        "name": topic,
+                        "type": msgtype,
+                        "serialization_format": "cdr",
+                        "offered_qos_profiles": dump_qos_v9(offered),
+                        "type_description_hash": TYPESTORE.hash_rihs01(msgtype),
+                    },
+                    "message_count": counts.get(topic, 0),
+                }
+                for topic, (msgtype, offered) in self.topics.items()
+            ],
+            "compression_format": "",
+            "compression_mode": "",
             "relative_file_paths": [f["path"] for f in files],
-            "files": [{"path": f["path"], "starting_time": {"nanoseconds_since_epoch": f["start"]},
-                       "duration": {"nanoseconds": f["end"] - f["start"]}, "message_count": f["count"]}
-                      for f in files],
-            "custom_data": None, "ros_distro": "jazzy",
+            "files": [
+                {
+                    "path": f["path"],
+                    "starting_time": {"nanoseconds_since_epoch": f["start"]},
+                    "duration": {"nanoseconds": f["end"] - f["start"]},
+                    "message_count": f["count"],
+                }
+                for f in files
+            ],
+            "custom_data": None,
+            "ros_distro": "jazzy",
         }
 
     def _write_metadata(self):
         stream = StringIO()
-        yaml.safe_dump({"rosbag2_bagfile_information": self._metadata_dict()}, stream,
-                       sort_keys=False)
+        yaml.safe_dump(
+            {"rosbag2_bagfile_information": self._metadata_dict()}, stream, sort_keys=False
+        )
         tmp = self.root / "metadata.yaml.tmp"
         tmp.write_text(stream.getvalue())
         tmp.replace(self.root / "metadata.yaml")

@@ -7,6 +7,7 @@ so the bag reads exactly like one the graph recorded and one analysis
 
 ``python -m throttle_bags.offline_bag SCENARIO OUT [--pi]``
 """
+
 from __future__ import annotations
 
 import argparse
@@ -33,8 +34,10 @@ def write_offline_bag(run: Run, path, namespace: str = "/throttle", storage: str
             stamp = k * h_ns
             bag.write(itf.CLOCK, stamp, clock.encode(stamp, {}))
             for topic, codec in codecs.items():
-                values = {s: float(run[topic].get(s, np.full(run.t.size, np.nan))[k])
-                          for s in TOPICS[topic].signals}
+                values = {
+                    s: float(run[topic].get(s, np.full(run.t.size, np.nan))[k])
+                    for s in TOPICS[topic].signals
+                }
                 bag.write(prefix + topic, stamp, codec.encode(stamp, values))
         return bag.count
 

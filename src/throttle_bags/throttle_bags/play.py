@@ -10,6 +10,7 @@ timestamps divided by ``--rate`` (``--rate 0``: as fast as possible).  With
 instant's messages (the recorded ``/clock`` is then not replayed), so nodes
 started with ``use_sim_time`` follow the bag.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -39,9 +40,11 @@ def recorded_qos(bag) -> dict:
         offered = parse_qos(topic.get("offered_qos_profiles") or []) or [DATA_QOS]
         reliable, transient = compatible_qos(offered)
         out[topic["name"]] = QoSProfile(
-            history=HistoryPolicy.KEEP_LAST, depth=1000,
+            history=HistoryPolicy.KEEP_LAST,
+            depth=1000,
             reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
-            durability=DurabilityPolicy.TRANSIENT_LOCAL if transient else DurabilityPolicy.VOLATILE)
+            durability=DurabilityPolicy.TRANSIENT_LOCAL if transient else DurabilityPolicy.VOLATILE,
+        )
     return out
 
 
@@ -69,7 +72,8 @@ class BagPlayer:
         if topic not in self.publishers:
             default = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
             self.publishers[topic] = self.node.create_publisher(
-                message_class(msgtype), topic, self.qos.get(topic, default))
+                message_class(msgtype), topic, self.qos.get(topic, default)
+            )
         return self.publishers[topic]
 
     def play(self, spin=None, wait_for_subscribers: float = 2.0):
@@ -80,7 +84,8 @@ class BagPlayer:
             self._publisher(topic, msgtype)
         deadline = time.monotonic() + wait_for_subscribers
         while time.monotonic() < deadline and not all(
-                p.get_subscription_count() for p in self.publishers.values()):
+            p.get_subscription_count() for p in self.publishers.values()
+        ):
             if spin:
                 spin()
             time.sleep(0.01)
@@ -107,7 +112,9 @@ def main(argv=None) -> int:
     """Command line: replay a bag."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("bag")
-    parser.add_argument("--rate", type=float, default=1.0, help="speed factor; 0 = as fast as possible")
+    parser.add_argument(
+        "--rate", type=float, default=1.0, help="speed factor; 0 = as fast as possible"
+    )
     parser.add_argument("--clock", action="store_true", help="publish /clock from the bag's time")
     parser.add_argument("--topics", nargs="*")
     args, ros_args = parser.parse_known_args(argv)

@@ -17,6 +17,7 @@ is recovered up to where it was flushed, with a streaming read.
 :class:`~throttle_core.simulator.Run`: every topic's signals at the plant's
 sample stamps.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -88,7 +89,7 @@ def _recover(path: Path):
                     topic, msgtype = channels[record.channel_id]
                     yield topic, msgtype, record.log_time, bytes(record.data)
         except (McapError, EOFError, ValueError, OSError):
-            return                  # truncated: the rest was never flushed
+            return  # truncated: the rest was never flushed
 
 
 def raw_messages(path):
@@ -118,9 +119,14 @@ def graph_namespace(topics) -> str:
 def _diagnostics(msg, receive_ns, statuses):
     stamp = itf.stamp_to_ns(msg.header.stamp) * 1e-9
     for status in msg.status:
-        level = status.level if isinstance(status.level, int) else int.from_bytes(status.level, "little")
-        statuses.append((stamp, status.name, level, status.message,
-                         {kv.key: kv.value for kv in status.values}))
+        level = (
+            status.level
+            if isinstance(status.level, int)
+            else int.from_bytes(status.level, "little")
+        )
+        statuses.append(
+            (stamp, status.name, level, status.message, {kv.key: kv.value for kv in status.values})
+        )
 
 
 def read_bag(path, namespace: str | None = None, topics=None) -> dict[str, Signals]:
@@ -135,11 +141,12 @@ def read_bag(path, namespace: str | None = None, topics=None) -> dict[str, Signa
     slots: dict = {}
     codecs: dict = {}
     for full, msgtype, receive_ns, data in messages:
-        topic = full[len(prefix):] if full.startswith(prefix) else full
+        topic = full[len(prefix) :] if full.startswith(prefix) else full
         if topics is not None and topic not in topics:
             continue
-        slot = slots.setdefault(topic, {"msgtype": msgtype, "stamp": [], "recv": [], "rows": [],
-                                        "statuses": []})
+        slot = slots.setdefault(
+            topic, {"msgtype": msgtype, "stamp": [], "recv": [], "rows": [], "statuses": []}
+        )
         msg = deserialize_message(data, message_class(msgtype))
         if topic == itf.DIAGNOSTICS:
             _diagnostics(msg, receive_ns, slot["statuses"])
@@ -166,8 +173,13 @@ def read_bag(path, namespace: str | None = None, topics=None) -> dict[str, Signa
             values = np.array([row.get(name, np.nan) for row in slot["rows"]], dtype=float)
             if values.size == order.size:
                 fields[name] = values[order]
-        out[topic] = Signals(slot["msgtype"], stamp[order],
-                             np.asarray(slot["recv"], dtype=np.int64)[order], fields, slot["statuses"])
+        out[topic] = Signals(
+            slot["msgtype"],
+            stamp[order],
+            np.asarray(slot["recv"], dtype=np.int64)[order],
+            fields,
+            slot["statuses"],
+        )
     return out
 
 

@@ -19,6 +19,7 @@ Parameters: the ``recorder`` schema (``bag_path``: absolute, or relative to
 ``$THROTTLE_BAG_DIR``, else ``$ROS_HOME/throttle_bags``; empty: a new
 ``throttle_<date>_<time>`` there).
 """
+
 from __future__ import annotations
 
 import os
@@ -44,7 +45,8 @@ RECORD_DEPTH = 1000
 def bag_folder(path: str) -> Path:
     """Where a ``bag_path`` parameter puts the bag (see the module docstring)."""
     base = os.environ.get("THROTTLE_BAG_DIR") or str(
-        Path(os.environ.get("ROS_HOME", Path.home() / ".ros")) / "throttle_bags")
+        Path(os.environ.get("ROS_HOME", Path.home() / ".ros")) / "throttle_bags"
+    )
     if not path:
         path = time.strftime("throttle_%Y%m%d_%H%M%S")
     folder = Path(path).expanduser()
@@ -53,9 +55,12 @@ def bag_folder(path: str) -> Path:
 
 def offered_qos(profile: QoSProfile):
     """An rclpy QoS profile as the bag's metadata records it."""
-    return bag_qos(profile.reliability == ReliabilityPolicy.RELIABLE,
-                   profile.durability == DurabilityPolicy.TRANSIENT_LOCAL, profile.depth,
-                   profile.history != HistoryPolicy.KEEP_ALL)
+    return bag_qos(
+        profile.reliability == ReliabilityPolicy.RELIABLE,
+        profile.durability == DurabilityPolicy.TRANSIENT_LOCAL,
+        profile.depth,
+        profile.history != HistoryPolicy.KEEP_ALL,
+    )
 
 
 class RecorderNode(NodeBase, Node):
@@ -75,11 +80,16 @@ class RecorderNode(NodeBase, Node):
         try:
             self.bag = BagWriter(self.folder, p["storage"], int(p["split_duration_s"] * 1e9))
         except (OSError, ValueError) as exc:
-            raise ConfigurationError(f"recorder: cannot write the bag {self.folder}: {exc}") from None
+            raise ConfigurationError(
+                f"recorder: cannot write the bag {self.folder}: {exc}"
+            ) from None
         for name, topic in TOPICS.items():
             self._subscribe_known(name, topic)
-        self.create_timer(p["discovery_period_s"], self.discovery_callback,
-                          clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.create_timer(
+            p["discovery_period_s"],
+            self.discovery_callback,
+            clock=Clock(clock_type=ClockType.STEADY_TIME),
+        )
         self.discovery_callback()
         self.get_logger().info(f"recording to {self.folder}")
 
@@ -110,8 +120,12 @@ class RecorderNode(NodeBase, Node):
         if not self._in_graph(resolved) or (name == itf.CLOCK and not self.lockstep):
             return
         offered = itf.topic_qos(name)
-        profile = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=RECORD_DEPTH,
-                             reliability=offered.reliability, durability=offered.durability)
+        profile = QoSProfile(
+            history=HistoryPolicy.KEEP_LAST,
+            depth=RECORD_DEPTH,
+            reliability=offered.reliability,
+            durability=offered.durability,
+        )
         self._subscribe(resolved, topic.msg_type, profile, [offered_qos(offered)])
 
     def _subscribe(self, topic, type_name, profile, offered):
@@ -123,7 +137,8 @@ class RecorderNode(NodeBase, Node):
             return
         self.bag.add_topic(topic, type_name, offered)
         self.subscriptions_by_topic[topic] = self.create_subscription(
-            cls, topic, lambda data, t=topic: self.write_callback(t, data), profile, raw=True)
+            cls, topic, lambda data, t=topic: self.write_callback(t, data), profile, raw=True
+        )
 
     def discovery_callback(self):
         """Subscribe to new topics of the graph with a QoS their publishers are compatible with."""
@@ -138,13 +153,19 @@ class RecorderNode(NodeBase, Node):
             offered = [offered_qos(info.qos_profile) for info in publishers]
             reliable, transient = compatible_qos(offered)
             profile = QoSProfile(
-                history=HistoryPolicy.KEEP_LAST, depth=RECORD_DEPTH,
-                reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
-                durability=DurabilityPolicy.TRANSIENT_LOCAL if transient else DurabilityPolicy.VOLATILE)
+                history=HistoryPolicy.KEEP_LAST,
+                depth=RECORD_DEPTH,
+                reliability=ReliabilityPolicy.RELIABLE
+                if reliable
+                else ReliabilityPolicy.BEST_EFFORT,
+                durability=DurabilityPolicy.TRANSIENT_LOCAL
+                if transient
+                else DurabilityPolicy.VOLATILE,
+            )
             self._subscribe(topic, types[0], profile, offered)
 
     def write_callback(self, topic: str, data: bytes):
-        """Store one serialised message at the node clock's receive time."""
+        """Store one serialised message at the node clock's receive time (sim time in lock-step)."""
         if self.bag is not None:
             self.bag.write(topic, self.get_clock().now().nanoseconds, data)
 

@@ -13,6 +13,7 @@ analysis reads it like any run.  It is an open-loop comparison: the engine
 does not respond to the new outputs, which is what "compare a new tuning
 with what was recorded" needs (closed loop means a new run of the graph).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -44,25 +45,36 @@ def rerunnable() -> list[str]:
 
 
 def _typed(schema, name, value):
-    if name in {p.name for p in schema.params} and schema[name].kind is float \
-            and isinstance(value, int) and not isinstance(value, bool):
+    if (
+        name in {p.name for p in schema.params}
+        and schema[name].kind is float
+        and isinstance(value, int)
+        and not isinstance(value, bool)
+    ):
         return float(value)
     return value
 
 
-def rerun(run_folder, node_name: str, out, changes: dict | None = None, timeout_s: float = 5.0) -> Path:
+def rerun(
+    run_folder, node_name: str, out, changes: dict | None = None, timeout_s: float = 5.0
+) -> Path:
     """Re-run ``node_name`` on ``run_folder``'s bag; write the new bag at ``out``; return it."""
     run_folder, out = Path(run_folder), Path(out)
     spec = NODES[node_name]
     inputs, outputs = spec.input_topics(), spec.outputs
     values = {k: _typed(spec.schema, k, v) for k, v in (changes or {}).items()}
-    spec.schema.validate(values)     # a bad change fails here, with its reason, before any ROS work
+    spec.schema.validate(values)  # a bad change fails here, with its reason, before any ROS work
     files = [str(p) for p in sorted((run_folder / "params").glob("*.yaml"))]
-    args = ["--ros-args", "-r", "__ns:=/throttle"] + [a for f in files for a in ("--params-file", f)]
+    args = ["--ros-args", "-r", "__ns:=/throttle"] + [
+        a for f in files for a in ("--params-file", f)
+    ]
     context = rclpy.context.Context()
-    rclpy.init(args=args, context=context)           # domain from ROS_DOMAIN_ID, as for any node
-    node = node_class(node_name)(param_files=files, context=context,
-                                 parameter_overrides=[Parameter(k, value=v) for k, v in values.items()])
+    rclpy.init(args=args, context=context)  # domain from ROS_DOMAIN_ID, as for any node
+    node = node_class(node_name)(
+        param_files=files,
+        context=context,
+        parameter_overrides=[Parameter(k, value=v) for k, v in values.items()],
+    )
     if spec.managed:
         node.trigger_configure()
         node.trigger_activate()
@@ -80,27 +92,36 @@ def rerun(run_folder, node_name: str, out, changes: dict | None = None, timeout_
         if full in wanted:
             topic = wanted[full]
             stamp, _values = itf.codec(topic).decode(
-                deserialize_message(data, message_class(msgtype)))
+                deserialize_message(data, message_class(msgtype))
+            )
             samples[stamp].append((topic, data))
             types[topic] = msgtype
-    pubs = {t: probe.create_publisher(message_class(types[t]), t, itf.topic_qos(t))
-            for t in inputs if t in types}
-    clock = probe.create_publisher(message_class("rosgraph_msgs/msg/Clock"), itf.CLOCK,
-                                   itf.topic_qos(itf.CLOCK))
+    pubs = {
+        t: probe.create_publisher(message_class(types[t]), t, itf.topic_qos(t))
+        for t in inputs
+        if t in types
+    }
+    clock = probe.create_publisher(
+        message_class("rosgraph_msgs/msg/Clock"), itf.CLOCK, itf.topic_qos(itf.CLOCK)
+    )
     got: dict = defaultdict(dict)
     decoders = {t: itf.codec(t) for t in outputs}
 
     def keep(topic):
         def callback(data):
-            stamp, _ = decoders[topic].decode(
-                deserialize_message(data, decoders[topic].msg_class))
+            stamp, _ = decoders[topic].decode(deserialize_message(data, decoders[topic].msg_class))
             got[topic][stamp] = data
+
         return callback
 
     for topic in outputs:
-        probe.create_subscription(decoders[topic].msg_class, topic, keep(topic),
-                                  QoSProfile(depth=1000, reliability=itf.topic_qos(topic).reliability),
-                                  raw=True)
+        probe.create_subscription(
+            decoders[topic].msg_class,
+            topic,
+            keep(topic),
+            QoSProfile(depth=1000, reliability=itf.topic_qos(topic).reliability),
+            raw=True,
+        )
     end = time.monotonic() + timeout_s
     while time.monotonic() < end and not all(p.get_subscription_count() for p in pubs.values()):
         executor.spin_once(timeout_sec=0.01)
@@ -116,7 +137,9 @@ def rerun(run_folder, node_name: str, out, changes: dict | None = None, timeout_
                 executor.spin_once(timeout_sec=0.01)
             for topic in outputs:
                 if stamp in got[topic]:
-                    bag.write(prefix + topic, stamp, got[topic][stamp], decoders[topic].topic.msg_type)
+                    bag.write(
+                        prefix + topic, stamp, got[topic][stamp], decoders[topic].topic.msg_type
+                    )
     node.destroy_node()
     probe.destroy_node()
     rclpy.shutdown(context=context)

@@ -10,6 +10,7 @@ time, which a ROS user reads per vehicle, and neither waits for the other.  In
 real time there is no clock topic and the namespaces keep them apart.  Each
 vehicle records its own bag.
 """
+
 import time
 
 from launch import LaunchDescription
@@ -23,18 +24,31 @@ VEHICLES = ("car1", "car2")
 
 def generate_launch_description():
     """Both vehicles."""
-    graph = PathJoinSubstitution([FindPackageShare("throttle_bringup"), "launch",
-                                  "throttle_graph.launch.py"])
-    arguments = [DeclareLaunchArgument("lockstep", default_value="true",
-                                       description="lock-step (per-vehicle sim time) or real time"),
-                 DeclareLaunchArgument("scenario", default_value="",
-                                       description="the scenario both vehicles run")]
+    graph = PathJoinSubstitution(
+        [FindPackageShare("throttle_bringup"), "launch", "throttle_graph.launch.py"]
+    )
+    arguments = [
+        DeclareLaunchArgument(
+            "lockstep",
+            default_value="true",
+            description="lock-step (per-vehicle sim time) or real time",
+        ),
+        DeclareLaunchArgument(
+            "scenario", default_value="", description="the scenario both vehicles run"
+        ),
+    ]
     stamp = time.strftime("%Y%m%d_%H%M%S")
     for name in VEHICLES:
-        arguments.append(IncludeLaunchDescription(
-            PythonLaunchDescriptionSource(graph),
-            launch_arguments={"namespace": f"/{name}", "clock_topic": f"/{name}/clock",
-                              "lockstep": LaunchConfiguration("lockstep"),
-                              "scenario": LaunchConfiguration("scenario"),
-                              "bag": f"{name}_{stamp}"}.items()))
+        arguments.append(
+            IncludeLaunchDescription(
+                PythonLaunchDescriptionSource(graph),
+                launch_arguments={
+                    "namespace": f"/{name}",
+                    "clock_topic": f"/{name}/clock",
+                    "lockstep": LaunchConfiguration("lockstep"),
+                    "scenario": LaunchConfiguration("scenario"),
+                    "bag": f"{name}_{stamp}",
+                }.items(),
+            )
+        )
     return LaunchDescription(arguments)

@@ -13,6 +13,7 @@ The overrides are written as a parameter file keyed ``/**/<node>``
 like a ``/**`` entry, which a node's own section in an earlier file would
 override, and because a container hosts several nodes whose overrides differ.
 """
+
 from __future__ import annotations
 
 import os
@@ -68,9 +69,17 @@ def parameter_files(scenario: str | None) -> list[Path]:
     return [config_dir() / "defaults.yaml"]
 
 
-def plan(scenario: str | None = None, *, controller: str | None = None, lockstep: bool = True,
-         grouping: str = "control", roles=None, bag_path: str | None = None,
-         storage: str = "mcap", realtime: bool = False) -> Plan:
+def plan(
+    scenario: str | None = None,
+    *,
+    controller: str | None = None,
+    lockstep: bool = True,
+    grouping: str = "control",
+    roles=None,
+    bag_path: str | None = None,
+    storage: str = "mcap",
+    realtime: bool = False,
+) -> Plan:
     """The plan of one run; ``roles`` limits the optional roles (default: all)."""
     files = parameter_files(scenario)
     if controller is None:
@@ -87,8 +96,15 @@ def plan(scenario: str | None = None, *, controller: str | None = None, lockstep
             spec = registry.NODES[members[0]]
             processes.append(Process(process, spec.package, spec.executable, tuple(members)))
         else:
-            processes.append(Process(process, "throttle_nodes", "throttle_container",
-                                     tuple(members), ("--nodes", ",".join(members))))
+            processes.append(
+                Process(
+                    process,
+                    "throttle_nodes",
+                    "throttle_container",
+                    tuple(members),
+                    ("--nodes", ",".join(members)),
+                )
+            )
     overrides = node_overrides(names, lockstep, bag_path, storage, realtime)
     return Plan(names, processes, files, overrides, lockstep, controller)
 
@@ -111,7 +127,8 @@ def node_overrides(names, lockstep: bool, bag_path=None, storage="mcap", realtim
         values = {"use_sim_time": bool(lockstep)}
         if spec.role == "plant":
             values["start_nodes"] = ",".join(
-                n for n in names if registry.NODES[n].role not in ("plant", "manager"))
+                n for n in names if registry.NODES[n].role not in ("plant", "manager")
+            )
         if spec.role == "manager":
             values["node_names"] = ",".join(registry.managed_names(names))
         if spec.role == "recorder":
@@ -119,7 +136,7 @@ def node_overrides(names, lockstep: bool, bag_path=None, storage="mcap", realtim
         if realtime:
             fast = spec.role in REALTIME_ROLES
             values["realtime.priority"] = REALTIME_PRIORITY if fast else 0
-            if cpus >= 2:     # the control path on the last CPU, the rest on the first
+            if cpus >= 2:  # the control path on the last CPU, the rest on the first
                 values["realtime.cpus"] = str(cpus - 1) if fast else "0"
         out[name] = values
     return out
@@ -142,7 +159,8 @@ def executable_path(package: str, executable: str) -> Path:
                 return candidate
     raise FileNotFoundError(
         f"{package}/{executable} is not installed on AMENT_PREFIX_PATH: build the workspace "
-        "(colcon build) and source install/setup.sh")
+        "(colcon build) and source install/setup.sh"
+    )
 
 
 def remappings(namespace: str, clock_topic: str | None, lockstep: bool) -> list[tuple[str, str]]:

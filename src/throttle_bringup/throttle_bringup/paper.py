@@ -1,6 +1,6 @@
 """Regenerate the paper's fourteen figures from runs of the graph, with a report.
 
-``python -m throttle_bags.paper [--out results/paper] [--scenarios NAME ...] [--offline]``
+``python -m throttle_bringup.paper [--out results/paper] [--scenarios NAME ...] [--offline]``
 
 Each scenario of :data:`PAPER` runs through the node graph in lock-step
 (``--offline``: through the offline simulator, written as a bag with the
@@ -9,6 +9,7 @@ metrics; the PI baseline runs the same scenario offline.  ``report.md``
 sets the paper's claim beside the measured numbers.  A progress bar shows the
 scenarios as they run.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -23,13 +24,15 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 from tqdm import tqdm  # noqa: E402
 
+from throttle_bags.analysis import run_metrics  # noqa: E402
+from throttle_bags.figures import plot_run  # noqa: E402
+from throttle_bags.offline_bag import write_offline_bag  # noqa: E402
+from throttle_bags.reader import aligned, read_bag  # noqa: E402
+from throttle_core.config import load_scenario  # noqa: E402
 from throttle_core.metrics import tracking_error  # noqa: E402
-from throttle_core.simulator import load_scenario, simulate  # noqa: E402
+from throttle_core.simulator import simulate  # noqa: E402
 
-from .analysis import bag_arrays, run_metrics  # noqa: E402
-from .figures import plot_run  # noqa: E402
-from .offline_bag import write_offline_bag  # noqa: E402
-from .reader import read_bag  # noqa: E402
+from .run import GraphRunner  # noqa: E402
 
 #: scenario -> (figures it gives, the paper's claim)
 PAPER = {
@@ -38,23 +41,32 @@ PAPER = {
     "fig03_sim_delay_no_advance": ("3", "70 ms delay, plain law: phase shift and overshoot"),
     "fig04_sim_delay_advance": ("4", "70 ms delay, time-advanced law: lag and overshoot removed"),
     "fig05_06_sim_adapt_original": ("5, 6", "original adaptation of C_t and MAX works"),
-    "fig07_08_sim_adapt_modified": ("7, 8", "modified adaptation works, smoother than the original"),
+    "fig07_08_sim_adapt_modified": (
+        "7, 8",
+        "modified adaptation works, smoother than the original",
+    ),
     "fig09_experiment_1hz": ("9", "experiment: 1 Hz tracked within 20 rpm"),
     "fig10_experiment_2hz": ("10", "experiment: 2 Hz tracked within 20 rpm"),
     "fig11_experiment_3hz": ("11", "experiment: 3 Hz tracked within 20 rpm"),
     "fig12_experiment_step": ("12", "experiment: step tracked within 20 rpm"),
-    "fig13_14_experiment_adapt_original": ("13, 14", "experiment, 50 % errors: original laws stable"),
-    "fig13_14_experiment_adapt_modified": ("13, 14", "experiment, 50 % errors: modified laws better, "
-                                                     "especially C_t"),
+    "fig13_14_experiment_adapt_original": (
+        "13, 14",
+        "experiment, 50 % errors: original laws stable",
+    ),
+    "fig13_14_experiment_adapt_modified": (
+        "13, 14",
+        "experiment, 50 % errors: modified laws better, especially C_t",
+    ),
 }
 
 
 def _estimate_figure(runs: dict, key: str, truth_key: str, label: str, title: str, path: Path):
+    """One estimate of several runs against its truth (Figs. 13, 14)."""
     fig, ax = plt.subplots(figsize=(8.0, 3.2))
-    for name, (arrays, scenario) in runs.items():
+    for name, (run, scenario) in runs.items():
         law = scenario.params["adaptation"]["ct.law"]
         truth = scenario.params["engine_plant"][truth_key]
-        ax.plot(arrays["t"], arrays[key] / truth, lw=1.0, label=f"{law} law")
+        ax.plot(run.t, run.signal("adaptation/estimates", key) / truth, lw=1.0, label=f"{law} law")
     ax.axhline(1.0, color="k", lw=0.6, ls="--", label="truth")
     ax.set_xlabel("time [s]")
     ax.set_ylabel(f"{label} / truth")
@@ -68,68 +80,98 @@ def _estimate_figure(runs: dict, key: str, truth_key: str, label: str, title: st
 
 
 def run_scenario(name: str, folder: Path, offline: bool, env=None):
-    """Run ``name`` (graph or offline), return (arrays from its bag, scenario)."""
+    """Run ``name`` (graph or offline), return (the run read from its bag, scenario)."""
     scenario = load_scenario(name)
     bag = folder / name / "bag"
     if offline:
         write_offline_bag(simulate(scenario), bag)
     else:
-        from throttle_bringup.run import GraphRunner
         result = GraphRunner(name, out=folder / name, env=env).run(timeout_s=600)
         if not result.ok:
             raise RuntimeError(f"{name}: " + "; ".join(result.failures))
-    return bag_arrays(read_bag(bag)), scenario
+    return aligned(read_bag(bag), scenario), scenario
 
 
 def generate(out: Path, names=None, offline: bool = False, env=None) -> dict:
+    """Run the scenarios, write the figures, metrics.json and report.md into ``out``."""
     out.mkdir(parents=True, exist_ok=True)
     names = list(names or PAPER)
     rows, runs = [], {}
     for name in tqdm(names, desc="paper figures", unit="scenario", file=sys.stdout):
-        arrays, scenario = run_scenario(name, out / "runs", offline, env)
-        runs[name] = (arrays, scenario)
-        metrics = run_metrics(arrays, scenario)
+        run, scenario = run_scenario(name, out / "runs", offline, env)
+        runs[name] = (run, scenario)
+        metrics = run_metrics(run, scenario)
         figures, claim = PAPER.get(name, ("", ""))
         if not name.startswith("fig13_14"):
-            stem = "fig" + "_".join(f.strip().zfill(2) for f in figures.split(",")) if figures else name
-            metrics["figure"] = str(plot_run(arrays, scenario, out / f"{stem}.png"))
-        pi = simulate(scenario, controller="pi", record=("speed", "speed_des"))
-        pi_err = tracking_error(pi["t"], pi["speed"][:, 0], pi["speed_des"][:, 0], scenario.settle_time)
+            stem = (
+                "fig" + "_".join(f.strip().zfill(2) for f in figures.split(","))
+                if figures
+                else name
+            )
+            metrics["figure"] = str(plot_run(run, scenario, out / f"{stem}.png"))
+        pi = simulate(scenario, controller="pi")
+        pi_err = tracking_error(pi.t, pi.speed, pi.speed_des, scenario.settle_time)
         metrics["pi"] = {k: float(v) for k, v in pi_err.items()}
         rows.append({"scenario": name, "figures": figures, "claim": claim, "metrics": metrics})
-    adaptive = {n: runs[n] for n in ("fig13_14_experiment_adapt_original",
-                                     "fig13_14_experiment_adapt_modified") if n in runs}
+    adaptive = {
+        n: runs[n]
+        for n in ("fig13_14_experiment_adapt_original", "fig13_14_experiment_adapt_modified")
+        if n in runs
+    }
     if adaptive:
-        _estimate_figure(adaptive, "ct_hat", "plant.ct", "Ct_hat",
-                         "Fig. 13 -- parameter adaptation, Ct_hat, experiment", out / "fig13.png")
-        _estimate_figure(adaptive, "max_hat", "plant.max_kg_s", "MAX_hat",
-                         "Fig. 14 -- parameter adaptation, MAX_hat, experiment", out / "fig14.png")
+        _estimate_figure(
+            adaptive,
+            "ct_hat",
+            "plant.ct",
+            "Ct_hat",
+            "Fig. 13 -- parameter adaptation, Ct_hat, experiment",
+            out / "fig13.png",
+        )
+        _estimate_figure(
+            adaptive,
+            "max_hat_kg_s",
+            "plant.max_kg_s",
+            "MAX_hat",
+            "Fig. 14 -- parameter adaptation, MAX_hat, experiment",
+            out / "fig14.png",
+        )
     (out / "metrics.json").write_text(json.dumps(rows, indent=2, default=float) + "\n")
     (out / "report.md").write_text(report(rows, "offline simulator" if offline else "node graph"))
     return {"rows": rows, "out": out}
 
 
 def report(rows, source: str) -> str:
-    lines = [f"# The paper's figures, reproduced ({source}, lock-step, seed 1)", "",
-             "Tracking error of the true speed against the reference after each scenario's "
-             "settling time; the PI baseline runs the same scenario (offline).", "",
-             "| fig. | scenario | paper | RMS [rpm] | peak [rpm] | PI RMS [rpm] | C_t est. / truth "
-             "| MAX est. / truth |", "|---|---|---|---|---|---|---|---|"]
+    """The report's markdown: the paper's claim beside the measured numbers."""
+    lines = [
+        f"# The paper's figures, reproduced ({source}, lock-step, seed 1)",
+        "",
+        "Tracking error of the true speed against the reference after each scenario's "
+        "settling time; the PI baseline runs the same scenario (offline).",
+        "",
+        "| fig. | scenario | paper | RMS [rpm] | peak [rpm] | PI RMS [rpm] | C_t est. / truth "
+        "| MAX est. / truth |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     for row in rows:
         m = row["metrics"]
         ct = m.get("ct_hat", {}).get("final_ratio", float("nan"))
         mx = m.get("max_hat", {}).get("final_ratio", float("nan"))
-        lines.append(f"| {row['figures']} | `{row['scenario']}` | {row['claim']} | "
-                     f"{m['tracking']['rms_rpm']:.2f} | {m['tracking']['peak_rpm']:.2f} | "
-                     f"{m['pi']['rms_rpm']:.1f} | {ct:.3f} | {mx:.3f} |")
+        lines.append(
+            f"| {row['figures']} | `{row['scenario']}` | {row['claim']} | "
+            f"{m['tracking']['rms_rpm']:.2f} | {m['tracking']['peak_rpm']:.2f} | "
+            f"{m['pi']['rms_rpm']:.1f} | {ct:.3f} | {mx:.3f} |"
+        )
     return "\n".join(lines) + "\n"
 
 
 def main(argv=None) -> int:
+    """Command line: the paper's figures and report."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=Path("results") / "paper")
     parser.add_argument("--scenarios", nargs="*")
-    parser.add_argument("--offline", action="store_true", help="offline simulator instead of the graph")
+    parser.add_argument(
+        "--offline", action="store_true", help="offline simulator instead of the graph"
+    )
     args = parser.parse_args(argv)
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     result = generate(args.out, args.scenarios, args.offline)

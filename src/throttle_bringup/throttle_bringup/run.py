@@ -25,6 +25,7 @@ bag.  Exit status: 0 healthy, 1 failed (a process died, the graph did not
 finish), 2 invalid configuration, 3 DEGRADED (finished, but the actuator
 tripped, the engine stalled or samples were lost; the reasons are printed).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -50,6 +51,8 @@ from throttle_core.parameters import ParameterError
 from .graph import DEFAULT_NAMESPACE, Process, executable_path, plan, remappings, write_overrides
 
 STOP_TIMEOUT_S = 10.0
+#: After a process dies: how long the rest runs on (its safe reaction is recorded) [s].
+FAILURE_GRACE_S = 0.5
 #: Domains the runner picks from (Fast DDS uses domain ids up to 232).
 DOMAIN_RANGE = range(110, 230)
 _PR_SET_PDEATHSIG = 1
@@ -117,20 +120,42 @@ def cpu_seconds(pid: int) -> float:
 class GraphRunner:
     """Start, watch and stop the processes of one run."""
 
-    def __init__(self, scenario: str | None, *, lockstep: bool = True, grouping: str = "control",
-                 controller: str | None = None, namespace: str = DEFAULT_NAMESPACE,
-                 out: Path | None = None, storage: str = "mcap", roles=None, extra_params=None,
-                 env=None, label: str | None = None, realtime: bool = False,
-                 clock_topic: str | None = None, domain: int | None = None):
+    def __init__(
+        self,
+        scenario: str | None,
+        *,
+        lockstep: bool = True,
+        grouping: str = "control",
+        controller: str | None = None,
+        namespace: str = DEFAULT_NAMESPACE,
+        out: Path | None = None,
+        storage: str = "mcap",
+        roles=None,
+        extra_params=None,
+        env=None,
+        label: str | None = None,
+        realtime: bool = False,
+        clock_topic: str | None = None,
+        domain: int | None = None,
+    ):
         self.scenario = scenario
         self.lockstep = lockstep
         self.namespace = namespace
         stem = label or (Path(scenario).stem if scenario else "defaults")
-        self.folder = Path(out) if out else Path("bags") / f"{stem}_{time.strftime('%Y%m%d_%H%M%S')}"
+        self.folder = (
+            Path(out) if out else Path("bags") / f"{stem}_{time.strftime('%Y%m%d_%H%M%S')}"
+        )
         self.bag = self.folder / "bag"
-        self.plan = plan(scenario, controller=controller, lockstep=lockstep, grouping=grouping,
-                         roles=roles, bag_path=str(self.bag.resolve()), storage=storage,
-                         realtime=realtime)
+        self.plan = plan(
+            scenario,
+            controller=controller,
+            lockstep=lockstep,
+            grouping=grouping,
+            roles=roles,
+            bag_path=str(self.bag.resolve()),
+            storage=storage,
+            realtime=realtime,
+        )
         for node, values in (extra_params or {}).items():
             self.plan.overrides.setdefault(node, {}).update(values)
         self.env = dict(os.environ if env is None else env)
@@ -158,13 +183,20 @@ class GraphRunner:
         files = []
         for i, source in enumerate(self.plan.files):
             files.append(Path(shutil.copyfile(source, folder / f"{i}_{Path(source).name}")))
-        files.append(write_overrides(folder / f"{len(files)}_run_overrides.yaml", self.plan.overrides))
+        files.append(
+            write_overrides(folder / f"{len(files)}_run_overrides.yaml", self.plan.overrides)
+        )
         return files
 
     def command(self, process: Process, files) -> list[str]:
         """The command line of one process (``ros2 run`` would build the same)."""
-        args = [str(executable_path(process.package, process.executable)), *process.arguments,
-                "--ros-args", "-r", f"__ns:={self.namespace}"]
+        args = [
+            str(executable_path(process.package, process.executable)),
+            *process.arguments,
+            "--ros-args",
+            "-r",
+            f"__ns:={self.namespace}",
+        ]
         if not process.composed:
             args += ["-r", f"__node:={process.nodes[0]}"]
         for source, target in self.remap:
@@ -180,9 +212,14 @@ class GraphRunner:
         for process in self.plan.processes:
             log = self.folder / "logs" / f"{process.name}.log"
             with open(log, "w") as handle:
-                popen = subprocess.Popen(self.command(process, files), stdout=handle,
-                                         stderr=subprocess.STDOUT, env=self.env,
-                                         start_new_session=True, preexec_fn=_die_with_parent)
+                popen = subprocess.Popen(
+                    self.command(process, files),
+                    stdout=handle,
+                    stderr=subprocess.STDOUT,
+                    env=self.env,
+                    start_new_session=True,
+                    preexec_fn=_die_with_parent,
+                )
             self.running.append(Running(process, popen, log))
 
     def _signal(self, proc: Running, sig):
@@ -198,7 +235,7 @@ class GraphRunner:
         order = sorted(self.running, key=lambda p: "recorder" in p.process.nodes)
         for proc in order:
             if "recorder" in proc.process.nodes:
-                time.sleep(0.3)             # let the last messages reach it
+                time.sleep(0.3)  # let the last messages reach it
             self._signal(proc, first)
             self._wait(proc)
 
@@ -213,7 +250,7 @@ class GraphRunner:
                 continue
 
     def request_stop(self):
-        """Ask a running :meth:`run` (in another thread) to stop the graph; exits are then no failure."""
+        """Ask a :meth:`run` in another thread to stop the graph; the exits are then no failure."""
         self._stopping = True
 
     def process(self, node: str) -> Running:
@@ -232,13 +269,16 @@ class GraphRunner:
         plant = next((p for p in self.running if "engine_plant" in p.process.nodes), None)
         sampling_since = None
         while not self._stopping:
-            for proc in self.running:        # CPU time, last read while each process was alive
+            for proc in self.running:  # CPU time, last read while each process was alive
                 if proc.popen.poll() is None:
                     self.cpu_s[proc.process.name] = cpu_seconds(proc.popen.pid)
             if sampling_since is None and plant is not None and _log_says(plant.log, "running:"):
                 sampling_since = time.monotonic()
-            while pending and sampling_since is not None and \
-                    time.monotonic() - sampling_since >= pending[0][0]:
+            while (
+                pending
+                and sampling_since is not None
+                and time.monotonic() - sampling_since >= pending[0][0]
+            ):
                 pending.pop(0)[1](self)
             for proc in self.running:
                 code = proc.popen.poll()
@@ -247,13 +287,20 @@ class GraphRunner:
                 proc.returncode = code
                 if proc is plant and code == 0:
                     continue
-                failures.append(f"{proc.process.name} exited with status {code} "
-                                f"(log: {proc.log}):\n    " + _tail(proc.log))
+                failures.append(
+                    f"{proc.process.name} exited with status {code} "
+                    f"(log: {proc.log}):\n    " + _tail(proc.log)
+                )
             if plant is not None and plant.returncode == 0:
                 if sampling_since is not None:
                     self.loop_s = time.monotonic() - sampling_since
                 return failures
             if failures:
+                # keep the rest of the graph running a moment: its safety reaction to the loss
+                # (watchdog trip, the driver's limp-home) gets recorded, then stop
+                deadline = time.monotonic() + FAILURE_GRACE_S
+                while time.monotonic() < deadline and not self._stopping:
+                    time.sleep(0.02)
                 return failures
             if timeout_s is not None and time.monotonic() - start > timeout_s:
                 if plant is not None:
@@ -266,8 +313,9 @@ class GraphRunner:
         """Start, watch until done, stop; signals to this process stop the graph cleanly."""
         started = time.monotonic()
         main_thread = threading.current_thread() is threading.main_thread()
-        previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)} \
-            if main_thread else {}
+        previous = (
+            {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)} if main_thread else {}
+        )
         interrupted = []
 
         def on_signal(signum, _frame):
@@ -292,8 +340,17 @@ class GraphRunner:
         for proc in self.running:
             if "recorder" in proc.process.nodes and proc.returncode not in (0, None):
                 failures.append(f"recorder exited with status {proc.returncode} (log: {proc.log})")
-        return RunResult(not failures, self.folder, self.bag, failures, time.monotonic() - started,
-                         self.running, self.cpu_s, self.domain, self.loop_s)
+        return RunResult(
+            not failures,
+            self.folder,
+            self.bag,
+            failures,
+            time.monotonic() - started,
+            self.running,
+            self.cpu_s,
+            self.domain,
+            self.loop_s,
+        )
 
 
 def _log_says(path: Path, text: str) -> bool:
@@ -314,39 +371,71 @@ def main(argv=None) -> int:
     """Command line: one run of the graph, its error table and outcome."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("scenario", nargs="?", default="fig11_experiment_3hz")
-    parser.add_argument("--no-lockstep", action="store_true",
-                        help="real time on the wall clock at 83.3 Hz, not the deterministic lock-step")
-    parser.add_argument("--grouping", choices=("isolated", "control", "single"), default="control",
-                        help="nodes per process (default: the control chain composed)")
-    parser.add_argument("--controller", choices=("sliding", "pi"),
-                        help="default: the scenario's analysis.controller")
-    parser.add_argument("--realtime", action="store_true",
-                        help="SCHED_FIFO, memory lock, CPU pinning, frozen GC (needs root)")
+    parser.add_argument(
+        "--no-lockstep",
+        action="store_true",
+        help="real time on the wall clock at 83.3 Hz, not the deterministic lock-step",
+    )
+    parser.add_argument(
+        "--grouping",
+        choices=("isolated", "control", "single"),
+        default="control",
+        help="nodes per process (default: the control chain composed)",
+    )
+    parser.add_argument(
+        "--controller",
+        choices=("sliding", "pi"),
+        help="default: the scenario's analysis.controller",
+    )
+    parser.add_argument(
+        "--realtime",
+        action="store_true",
+        help="SCHED_FIFO, memory lock, CPU pinning, frozen GC (needs root)",
+    )
     parser.add_argument("--namespace", default=DEFAULT_NAMESPACE)
     parser.add_argument("--out", type=Path, help="run folder (default bags/<scenario>_<time>)")
     parser.add_argument("--storage", choices=("mcap", "sqlite3"), default="mcap")
     parser.add_argument("--domain", type=int, help="ROS domain id (default: a free one)")
+    parser.add_argument(
+        "--duration", type=float, help="simulated seconds (default: the scenario's)"
+    )
     parser.add_argument("--no-analysis", action="store_true")
     args = parser.parse_args(argv)
+    duration = {"engine_plant": {"duration_s": args.duration}} if args.duration is not None else {}
     try:
-        scenario = load_scenario(args.scenario)     # fail fast, with the reason, before any process
+        # fail fast, with the reason, before any process starts
+        scenario = load_scenario(args.scenario, overrides=duration)
     except (ParameterError, FileNotFoundError, MapError) as exc:
         for line in str(exc).splitlines():
             print(f"error: {line}", file=sys.stderr)
         return 2
-    extra = {"recorder": {"split_duration_s": 0.0}} if args.storage == "sqlite3" else None
-    runner = GraphRunner(args.scenario, lockstep=not args.no_lockstep, grouping=args.grouping,
-                         controller=args.controller, namespace=args.namespace, out=args.out,
-                         storage=args.storage, realtime=args.realtime, domain=args.domain,
-                         extra_params=extra)
+    extra = dict(duration)
+    if args.storage == "sqlite3":
+        extra["recorder"] = {"split_duration_s": 0.0}
+    runner = GraphRunner(
+        args.scenario,
+        lockstep=not args.no_lockstep,
+        grouping=args.grouping,
+        controller=args.controller,
+        namespace=args.namespace,
+        out=args.out,
+        storage=args.storage,
+        realtime=args.realtime,
+        domain=args.domain,
+        extra_params=extra,
+    )
     mode = "real time" if args.no_lockstep else "lock-step"
-    print(f"running {scenario.name} through the node graph ({mode}, {len(runner.plan.names)} nodes "
-          f"in {len(runner.plan.processes)} processes, {args.grouping} grouping, "
-          f"{scenario.duration:.1f} s simulated, ROS_DOMAIN_ID {runner.domain}) -> {runner.folder}")
+    print(
+        f"running {scenario.name} through the node graph ({mode}, {len(runner.plan.names)} nodes "
+        f"in {len(runner.plan.processes)} processes, {args.grouping} grouping, "
+        f"{scenario.duration:.1f} s simulated, ROS_DOMAIN_ID {runner.domain}) -> {runner.folder}"
+    )
     result = runner.run()
     loop = f", sample loop {scenario.duration / result.loop_s:.2f} x" if result.loop_s else ""
-    print(f"graph finished in {result.wall_s:.1f} s wall "
-          f"({scenario.duration / result.wall_s:.2f} x real time{loop})")
+    print(
+        f"graph finished in {result.wall_s:.1f} s wall "
+        f"({scenario.duration / result.wall_s:.2f} x real time{loop})"
+    )
     if not result.ok:
         for failure in result.failures:
             print(f"FAILED: {failure}", file=sys.stderr)

@@ -17,6 +17,7 @@ last one taken, finite, inside the plate's stops and reachable from the last
 applied command at the stepper's rate; with no valid command for the timeout,
 or with more than one publisher on the topic, it springs the plate closed.
 """
+
 from __future__ import annotations
 
 import math
@@ -37,9 +38,16 @@ class StepperThrottle:
     n : None (one engine) or number of draws
     """
 
-    def __init__(self, *, step=math.radians(0.9), max_rate=math.radians(900.0),
-                 sample_period=0.012, angle_range=(math.radians(0.926), math.radians(79.56)),
-                 safe_angle=None, n=None):
+    def __init__(
+        self,
+        *,
+        step=math.radians(0.9),
+        max_rate=math.radians(900.0),
+        sample_period=0.012,
+        angle_range=(math.radians(0.926), math.radians(79.56)),
+        safe_angle=None,
+        n=None,
+    ):
         self.xp = ops.backend(n)
         self.step = float(step)
         self.min_angle, self.max_angle = (float(a) for a in angle_range)
@@ -76,9 +84,11 @@ class StepperThrottle:
         self.position = self.xp.full(0.0) * 0 + target
 
     def update(self, angle_des, enabled=True):
-        """Move towards ``angle_des`` (the safe angle if not enabled or not finite); return [rad]."""
+        """Move towards ``angle_des`` (the safe angle if not enabled or not finite) [rad]."""
         xp = self.xp
-        target = xp.where(xp.isfinite(angle_des) & enabled, self.to_steps(angle_des), self.safe_steps)
+        target = xp.where(
+            xp.isfinite(angle_des) & enabled, self.to_steps(angle_des), self.safe_steps
+        )
         move = xp.clip(target - self.position, -self.steps_per_sample, self.steps_per_sample)
         self.position = self.position + move
         return self.angle
@@ -154,14 +164,18 @@ class ThrottleDriver:
     plate_range : (float, float), rad; commands outside are invalid
     max_move : float, rad; largest move of the stepper in one period
     period_ns : int; the sample period
-    timeout_ns : int; no valid command for this long: the plate springs closed
+    timeout_ns : int; a command stamped longer ago is refused; and after this many periods
+        (``timeout_ns / period_ns``) of ticks without a valid command the plate springs closed
     future_ns : int; how far ahead of the driver's clock a stamp may be
     rate_tolerance : float; a command may differ from the last one taken by
         ``rate_tolerance * max_move`` per period between their stamps
     """
 
-    def __init__(self, *, closed, plate_range, max_move, period_ns, timeout_ns, future_ns,
-                 rate_tolerance=1.5):
+    def __init__(
+        self, *, closed, plate_range, max_move, period_ns, timeout_ns, future_ns, rate_tolerance=1.5
+    ):
+        self.timeout_ticks = timeout_ns / period_ns
+        self.missed = 0
         self.closed = float(closed)
         self.plate_range = (float(plate_range[0]), float(plate_range[1]))
         self.max_move = float(max_move) * float(rate_tolerance)
@@ -183,6 +197,7 @@ class ThrottleDriver:
         self.applied = float(plate)
         self.last_value = float(plate)
         self.last_valid_ns = now_ns
+        self.missed = 0
 
     def _reject(self, why: str) -> str:
         self.rejected[why] = self.rejected.get(why, 0) + 1
@@ -202,8 +217,11 @@ class ThrottleDriver:
         if not lo - 1e-9 <= value <= hi + 1e-9:
             return self._reject("outside the plate stops")
         if self.last_value is not None:
-            periods = 1.0 if self.last_stamp is None else \
-                max(1.0, (stamp_ns - self.last_stamp) / self.period_ns)
+            periods = (
+                1.0
+                if self.last_stamp is None
+                else max(1.0, (stamp_ns - self.last_stamp) / self.period_ns)
+            )
             if abs(value - self.last_value) > self.max_move * periods + 1e-9:
                 return self._reject("faster than the stepper can move")
         self.last_stamp = stamp_ns
@@ -223,8 +241,14 @@ class ThrottleDriver:
         self.latched = None
 
     def tick(self, now_ns: int) -> float:
-        """The command the plate follows over the next period."""
-        silent = self.last_valid_ns is None or now_ns - self.last_valid_ns > self.timeout_ns
+        """The command the plate follows over the next period.
+
+        A tick with no valid command since the last one is a missed period;
+        ``timeout_ns / period_ns`` of them in a row (3) spring the plate closed:
+        at most that many periods after the last command arrived.
+        """
+        self.missed = 0 if self.pending is not None else self.missed + 1
+        silent = self.last_valid_ns is None or self.missed >= self.timeout_ticks - 1e-9
         self.limp_home = silent or self.latched is not None
         if self.limp_home:
             self.pending = None

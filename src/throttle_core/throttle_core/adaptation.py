@@ -31,6 +31,7 @@ hold, a saturated plate reads as "less air than desired" and drives
 own saturation (a desired torque beyond the map) is no reason to hold: a low
 ``Ct_hat`` causes it, and only adaptation undoes it.
 """
+
 from __future__ import annotations
 
 from . import ops
@@ -77,10 +78,28 @@ def _finite(xp, *values):
 class CtAdaptation(_Estimate):
     """Estimate of the torque constant ``C_t`` [1]: eq (32) or eq (39)."""
 
-    def __init__(self, *, law="modified", gain=5e-4, nominal=1.0, min_ratio=0.3, max_ratio=2.0,
-                 sample_period=0.012, inertia=0.35, load_torque=67.7, n=None):
-        super().__init__(law=law, gain=gain, nominal=nominal, min_ratio=min_ratio,
-                         max_ratio=max_ratio, sample_period=sample_period, n=n)
+    def __init__(
+        self,
+        *,
+        law="modified",
+        gain=5e-4,
+        nominal=1.0,
+        min_ratio=0.3,
+        max_ratio=2.0,
+        sample_period=0.012,
+        inertia=0.35,
+        load_torque=67.7,
+        n=None,
+    ):
+        super().__init__(
+            law=law,
+            gain=gain,
+            nominal=nominal,
+            min_ratio=min_ratio,
+            max_ratio=max_ratio,
+            sample_period=sample_period,
+            n=n,
+        )
         self.set_model(inertia=inertia, load_torque=load_torque)
 
     def set_model(self, *, inertia, load_torque):
@@ -103,10 +122,28 @@ class CtAdaptation(_Estimate):
 class MaxAdaptation(_Estimate):
     """Estimate of the throttle's ``MAX`` [kg/s]: eq (38) or eq (41)."""
 
-    def __init__(self, *, law="modified", gain=2500.0, nominal=0.18, min_ratio=0.3, max_ratio=2.0,
-                 sample_period=0.012, average_time_constant=1.0, initial_flow=0.045, n=None):
-        super().__init__(law=law, gain=gain, nominal=nominal, min_ratio=min_ratio,
-                         max_ratio=max_ratio, sample_period=sample_period, n=n)
+    def __init__(
+        self,
+        *,
+        law="modified",
+        gain=2500.0,
+        nominal=0.18,
+        min_ratio=0.3,
+        max_ratio=2.0,
+        sample_period=0.012,
+        average_time_constant=1.0,
+        initial_flow=0.045,
+        n=None,
+    ):
+        super().__init__(
+            law=law,
+            gain=gain,
+            nominal=nominal,
+            min_ratio=min_ratio,
+            max_ratio=max_ratio,
+            sample_period=sample_period,
+            n=n,
+        )
         self._avg_a = filter_coefficient(average_time_constant, sample_period)
         self.initial_flow = float(initial_flow)
         self.mean_flow = self.xp.full(self.initial_flow)
@@ -120,9 +157,11 @@ class MaxAdaptation(_Estimate):
         """Advance one sample with ``S2`` [kg] and ``mdot_ai_des`` [kg/s]; return ``MAX_hat``."""
         xp = self.xp
         flow_ok = _finite(xp, flow_in_des) & (xp.abs(flow_in_des) < 10.0)
-        self.mean_flow = xp.where(flow_ok, self._avg_a * self.mean_flow
-                                  + (1 - self._avg_a) * xp.where(flow_ok, flow_in_des, 0.0),
-                                  self.mean_flow)
+        self.mean_flow = xp.where(
+            flow_ok,
+            self._avg_a * self.mean_flow + (1 - self._avg_a) * xp.where(flow_ok, flow_in_des, 0.0),
+            self.mean_flow,
+        )
         if self.law == "off":
             return self.value
         regressor = flow_in_des if self.law == "original" else self.mean_flow

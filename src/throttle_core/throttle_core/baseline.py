@@ -17,6 +17,7 @@ is saturated and the error would drive it further.
 Gains come from ``tools/tune_pi_baseline.py`` (a grid search on the same
 scenarios as the sliding controller).  Works on both backends.
 """
+
 from __future__ import annotations
 
 from . import ops
@@ -42,10 +43,23 @@ class PISpeedController:
     n : None (one engine) or number of draws
     """
 
-    def __init__(self, maps: EngineMaps, *, kp=0.002, ki=0.002, sample_period=0.012,
-                 feedforward=True, advance=0.0, load_torque=67.7, max_flow=0.18,
-                 temperature=300.0, inertia=0.35, filter_time_constant=0.02,
-                 angle_range=(0.0162, 1.3886), n=None):
+    def __init__(
+        self,
+        maps: EngineMaps,
+        *,
+        kp=0.002,
+        ki=0.002,
+        sample_period=0.012,
+        feedforward=True,
+        advance=0.0,
+        load_torque=67.7,
+        max_flow=0.18,
+        temperature=300.0,
+        inertia=0.35,
+        filter_time_constant=0.02,
+        angle_range=(0.0162, 1.3886),
+        n=None,
+    ):
         self.xp = ops.backend(n)
         self.m = maps.on(self.xp)
         self.h = float(sample_period)
@@ -81,8 +95,9 @@ class PISpeedController:
         xp = self.xp
         ff = self._feedforward(speed_des, accel_des, preview)
         positive = self.ki > 0.0
-        self.integral = xp.full(0.0) + xp.where(positive, (plate - ff) / xp.where(positive, self.ki, 1.0),
-                                                0.0)
+        self.integral = xp.full(0.0) + xp.where(
+            positive, (plate - ff) / xp.where(positive, self.ki, 1.0), 0.0
+        )
 
     def update(self, speed, speed_des, accel_des=0.0, preview=None) -> dict:
         """One sample: filtered speed and the reference [rad/s, rad/s^2] -> plate angle [rad].

@@ -20,6 +20,7 @@ is surely a misspelling.
 The configuration folder (``defaults.yaml``, ``scenarios/``,
 ``engine_maps/``) is installed to ``share/throttle_core/config``.
 """
+
 from __future__ import annotations
 
 import difflib
@@ -58,7 +59,9 @@ def config_dir() -> Path:
     try:
         from ament_index_python.packages import get_package_share_directory
     except ImportError:
-        raise FileNotFoundError("no throttle configuration found; set THROTTLE_CONFIG_DIR") from None
+        raise FileNotFoundError(
+            "no throttle configuration found; set THROTTLE_CONFIG_DIR"
+        ) from None
     return Path(get_package_share_directory("throttle_core")) / "config"
 
 
@@ -111,12 +114,15 @@ def read_param_files(*paths) -> dict:
         if not isinstance(data, dict):
             raise ParameterError(f"parameter file '{path}' must map node names to sections")
         for key, section in data.items():
-            if not isinstance(section, dict) or not isinstance(section.get("ros__parameters"), dict):
+            if not isinstance(section, dict) or not isinstance(
+                section.get("ros__parameters"), dict
+            ):
                 raise ParameterError(f"{path}: section '{key}' has no 'ros__parameters' mapping")
             extra = sorted(set(section) - {"ros__parameters"})
             if extra:
-                raise ParameterError(f"{path}: section '{key}' has '{extra[0]}' beside "
-                                     "'ros__parameters'")
+                raise ParameterError(
+                    f"{path}: section '{key}' has '{extra[0]}' beside 'ros__parameters'"
+                )
             flat: dict = {}
             _flatten("", section["ros__parameters"], flat)
             merged.setdefault(section_node(key), {}).update(flat)
@@ -163,7 +169,7 @@ def check_param_files(raw: dict, nodes=None, strict: bool = False) -> None:
 
 
 def node_values(raw: dict, node: str) -> dict:
-    """Validated parameters of ``node``: defaults, then ``/**`` (where declared), then its section."""
+    """Validated parameters of ``node``: defaults, then ``/**`` (where declared), its section."""
     schema = SCHEMAS[node]
     names = {p.name for p in schema.params}
     values = {k: v for k, v in raw.get("/**", {}).items() if k in names}
@@ -218,28 +224,65 @@ class Scenario:
         return self.params["analysis"]["controller"]
 
 
-def check_cross_node(params: dict) -> None:
-    """Rules between nodes: the reference's preview must cover the speed surface's advance.
+#: Parameters several nodes must agree on (declared by each; set them in ``/**``).
+AGREED = (
+    "sample_period_s",
+    "stepper.step_deg",
+    "stepper.max_rate_deg_s",
+    "stepper.min_deg",
+    "stepper.max_deg",
+    "safe_angle_deg",
+    "watchdog.timeout_periods",
+    "stamps.future_tolerance_periods",
+    "maps_file",
+    "model.ct",
+    "model.max_kg_s",
+    "ct.min_ratio",
+    "ct.max_ratio",
+    "max.min_ratio",
+    "max.max_ratio",
+)
 
-    The advance ``fuel_delay + cycles*4*pi/w + extra`` is longest at the lowest
-    reference speed the surface follows; beyond the preview the surface would
-    fall back to eq (22).
+
+def check_cross_node(params: dict) -> None:
+    """Rules between nodes.
+
+    * Shared facts agree: the stepper the throttle driver judges commands by
+      is the actuators' stepper, the adaptation's bounds are those the
+      surfaces check estimates against, one sample period (:data:`AGREED`).
+    * The reference's preview covers the speed surface's advance
+      ``fuel_delay + cycles*4*pi/w + extra``, longest at the lowest reference
+      speed the surface follows; beyond the preview the surface would fall
+      back to eq (22).
     """
+    for name in AGREED:
+        values = {node: p[name] for node, p in params.items() if name in p}
+        if len(set(map(repr, values.values()))) > 1:
+            raise ParameterError(
+                f"{name} differs between nodes ({values}): it is one fact, set "
+                "it once in the /** section"
+            )
     sp, ref = params["speed_surface"], params["speed_reference"]
     if sp["time_advance.mode"] != "preview":
         return
     w_min = max(sp["reference.min_speed_rpm"], 1.0) * math.pi / 30.0
-    advance = (sp["time_advance.fuel_delay_s"] + sp["time_advance.delay_cycles"] * 4.0 * math.pi
-               / w_min + sp["time_advance.extra_s"])
+    advance = (
+        sp["time_advance.fuel_delay_s"]
+        + sp["time_advance.delay_cycles"] * 4.0 * math.pi / w_min
+        + sp["time_advance.extra_s"]
+    )
     if ref["preview_horizon_s"] + 1e-9 < min(advance, 0.3 + sp["time_advance.extra_s"]):
         raise ParameterError(
-            f"speed_reference: preview_horizon_s {ref['preview_horizon_s']} does not cover the speed "
+            f"speed_reference: preview_horizon_s {ref['preview_horizon_s']} does not cover the "
+            "speed "
             f"surface's advance of {advance:.3f} s at reference.min_speed_rpm "
-            f"{sp['reference.min_speed_rpm']:g}")
+            f"{sp['reference.min_speed_rpm']:g}"
+        )
 
 
-def load_scenario(scenario, *extra_files, overrides: dict | None = None,
-                  check_maps: bool = True) -> Scenario:
+def load_scenario(
+    scenario, *extra_files, overrides: dict | None = None, check_maps: bool = True
+) -> Scenario:
     """Read ``defaults.yaml`` + the scenario (+ extra files) strictly; validate every section.
 
     ``overrides`` is ``{section: {name: value}}`` applied last (as a
@@ -259,4 +302,3 @@ def load_scenario(scenario, *extra_files, overrides: dict | None = None,
             EngineMaps.from_file(resolve_path(name))
     sim_time = raw.get("/**", {}).get("use_sim_time", True)
     return Scenario(Path(files[1]).stem, params, [str(f) for f in files], bool(sim_time))
-

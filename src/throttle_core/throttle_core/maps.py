@@ -21,6 +21,7 @@ controller's inversion (eq 10) needs.
 draws for batches.  Outside a grid the tables are held at their edge values
 (no extrapolation).
 """
+
 from __future__ import annotations
 
 import math
@@ -84,8 +85,12 @@ def validate_map_data(data) -> tuple[list[str], dict]:
     if not isinstance(data, dict):
         return ["the file must hold a mapping at its top level"], {}
     errors: list[str] = []
-    out = {"speed": _grid(data, "speed_grid_rad_s", errors), "mass": _grid(data, "mass_grid_kg", errors),
-           "tc_angle": _grid(data, "tc_angle_rad", errors), "pri_ratio": _grid(data, "pri_ratio", errors)}
+    out = {
+        "speed": _grid(data, "speed_grid_rad_s", errors),
+        "mass": _grid(data, "mass_grid_kg", errors),
+        "tc_angle": _grid(data, "tc_angle_rad", errors),
+        "pri_ratio": _grid(data, "pri_ratio", errors),
+    }
     if out["speed"] is not None and out["mass"] is not None:
         shape = (out["speed"].size, out["mass"].size)
         for key, name in (("net_torque_nm", "torque"), ("cylinder_flow_kg_s", "flow")):
@@ -93,8 +98,10 @@ def validate_map_data(data) -> tuple[list[str], dict]:
             if table is not None:
                 bad = np.nonzero(~np.all(np.diff(table, axis=1) > 0.0, axis=1))[0]
                 if bad.size:
-                    errors.append(f"'{key}' is not strictly increasing in air mass at speed "
-                                  f"{out['speed'][bad[0]]:.1f} rad/s: the controller could not invert it")
+                    errors.append(
+                        f"'{key}' is not strictly increasing in air mass at speed "
+                        f"{out['speed'][bad[0]]:.1f} rad/s: the controller could not invert it"
+                    )
     if out["tc_angle"] is not None:
         tc = out["tc_value"] = _table(data, "tc_value", out["tc_angle"].shape, errors)
         if tc is not None and not np.all(np.diff(tc) > 0.0):
@@ -139,9 +146,21 @@ class EngineMaps:
     description : str
     """
 
-    def __init__(self, speed_grid, mass_grid, net_torque, cylinder_flow, tc_angle, tc_value,
-                 pri_ratio, pri_value, manifold_volume, ambient_pressure, displacement,
-                 description=""):
+    def __init__(
+        self,
+        speed_grid,
+        mass_grid,
+        net_torque,
+        cylinder_flow,
+        tc_angle,
+        tc_value,
+        pri_ratio,
+        pri_value,
+        manifold_volume,
+        ambient_pressure,
+        displacement,
+        description="",
+    ):
         self.speed_grid = np.asarray(speed_grid, dtype=float)
         self.mass_grid = np.asarray(mass_grid, dtype=float)
         self.torque_table = ops.Table2D(speed_grid, mass_grid, net_torque)
@@ -167,9 +186,20 @@ class EngineMaps:
         errors, a = validate_map_data(data)
         if errors:
             raise MapError("\n".join(errors))
-        return cls(a["speed"], a["mass"], a["torque"], a["flow"], a["tc_angle"], a["tc_value"],
-                   a["pri_ratio"], a["pri_value"], a["manifold_volume_m3"], a["ambient_pressure_pa"],
-                   a["displacement_m3"], str(data.get("description", "")))
+        return cls(
+            a["speed"],
+            a["mass"],
+            a["torque"],
+            a["flow"],
+            a["tc_angle"],
+            a["tc_value"],
+            a["pri_ratio"],
+            a["pri_value"],
+            a["manifold_volume_m3"],
+            a["ambient_pressure_pa"],
+            a["displacement_m3"],
+            str(data.get("description", "")),
+        )
 
     @classmethod
     def from_file(cls, path) -> "EngineMaps":
@@ -219,6 +249,7 @@ class MapsView:
     def __init__(self, maps: EngineMaps, xp):
         self.maps = maps
         self.xp = xp
+        self.mass_grid = maps.mass_grid
         self.mass_min = float(maps.mass_grid[0])
         self.mass_max = float(maps.mass_grid[-1])
         self.ambient_pressure = maps.ambient_pressure

@@ -3,6 +3,7 @@
 Every function takes numpy arrays (time in s, signals in SI) and returns plain
 floats, so the same numbers come out of an offline run and of a bag.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -18,14 +19,17 @@ def tracking_error(t, speed, speed_des, settle=1.0) -> dict:
     """RMS and peak of ``speed - speed_des`` after ``settle`` [s], in rpm (per draw if 2-D)."""
     mask = _after(t, settle)
     err = rad_s_to_rpm(np.asarray(speed)[mask] - np.asarray(speed_des)[mask])
-    return {"rms_rpm": np.sqrt(np.mean(err ** 2, axis=0)), "peak_rpm": np.max(np.abs(err), axis=0),
-            "mean_rpm": np.mean(err, axis=0)}
+    return {
+        "rms_rpm": np.sqrt(np.mean(err**2, axis=0)),
+        "peak_rpm": np.max(np.abs(err), axis=0),
+        "mean_rpm": np.mean(err, axis=0),
+    }
 
 
 def surface_stats(t, s, settle=1.0) -> dict:
     """RMS and peak of a sliding surface after ``settle``."""
     s = np.asarray(s)[_after(t, settle)]
-    return {"rms": float(np.sqrt(np.mean(s ** 2))), "peak": float(np.max(np.abs(s)))}
+    return {"rms": float(np.sqrt(np.mean(s**2))), "peak": float(np.max(np.abs(s)))}
 
 
 def decay_rate(t, s, t0, t1) -> float:
@@ -72,6 +76,15 @@ def latency_stats(latency_s) -> dict:
     lat = np.asarray(latency_s, dtype=float)
     lat = lat[np.isfinite(lat)]
     if lat.size == 0:
-        return {"count": 0, "median_ms": float("nan"), "p99_ms": float("nan"), "max_ms": float("nan")}
-    return {"count": int(lat.size), "median_ms": float(np.median(lat) * 1e3),
-            "p99_ms": float(np.percentile(lat, 99) * 1e3), "max_ms": float(np.max(lat) * 1e3)}
+        return {
+            "count": 0,
+            "median_ms": float("nan"),
+            "p99_ms": float("nan"),
+            "max_ms": float("nan"),
+        }
+    return {
+        "count": int(lat.size),
+        "median_ms": float(np.median(lat) * 1e3),
+        "p99_ms": float(np.percentile(lat, 99) * 1e3),
+        "max_ms": float(np.max(lat) * 1e3),
+    }

@@ -15,6 +15,7 @@ Only the primitives differ between the two (a bisection on a list against
 Comparisons in shared code use the primitives (``xp.where``, ``xp.logical_not``)
 rather than ``if`` or ``~``, which mean different things for floats and arrays.
 """
+
 from __future__ import annotations
 
 import bisect
@@ -364,8 +365,15 @@ class Table2D:
         self.y = np.asarray(y, dtype=float)
         t = np.asarray(values, dtype=float)
         self.values = t
-        self.cells = np.stack([t[:-1, :-1], t[:-1, 1:] - t[:-1, :-1], t[1:, :-1] - t[:-1, :-1],
-                               t[1:, 1:] - t[1:, :-1] - t[:-1, 1:] + t[:-1, :-1]], axis=-1)
+        self.cells = np.stack(
+            [
+                t[:-1, :-1],
+                t[:-1, 1:] - t[:-1, :-1],
+                t[1:, :-1] - t[:-1, :-1],
+                t[1:, 1:] - t[1:, :-1] - t[:-1, 1:] + t[:-1, :-1],
+            ],
+            axis=-1,
+        )
         self.x_list = self.x.tolist()
         self.y_list = self.y.tolist()
         self.values_list = t.tolist()

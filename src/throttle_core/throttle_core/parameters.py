@@ -11,6 +11,7 @@ Names follow the ROS convention of dotted groups (``speed_surface.lambda1``
 would be ``lambda1`` on the ``speed_surface`` node) and carry their unit where
 it could be ambiguous (``_s``, ``_rpm``, ``_deg``, ``_kg_s``).
 """
+
 from __future__ import annotations
 
 import math
@@ -38,6 +39,7 @@ class Param:
 
     @property
     def kind(self) -> type:
+        """The Python type of the value (list for arrays)."""
         if isinstance(self.default, bool):
             return bool
         if isinstance(self.default, (list, tuple)):
@@ -55,7 +57,9 @@ class Param:
             if not isinstance(value, str):
                 raise ParameterError(f"{self.name}: expected a string, got {value!r}")
             if self.choices and value not in self.choices:
-                raise ParameterError(f"{self.name}: '{value}' is not one of {', '.join(self.choices)}")
+                raise ParameterError(
+                    f"{self.name}: '{value}' is not one of {', '.join(self.choices)}"
+                )
             return value
         if kind is list:
             if not isinstance(value, (list, tuple)):
@@ -71,14 +75,18 @@ class Param:
         if kind is float and isinstance(value, int):
             # ROS types parameters strictly: a file saying `10` for a double is
             # refused by the node, so the offline loader refuses it too.
-            raise ParameterError(f"{self.name}: expected a floating-point number, got the integer "
-                                 f"{value!r} (write {value}.0)")
+            raise ParameterError(
+                f"{self.name}: expected a floating-point number, got the integer "
+                f"{value!r} (write {value}.0)"
+            )
         value = kind(value)
         if not math.isfinite(value):
             raise ParameterError(f"{self.name}: {value} is not a finite number")
         if self.low is not None and (value <= self.low if self.open_low else value < self.low):
             sign = ">" if self.open_low else ">="
-            raise ParameterError(f"{self.name}: {value} is out of range, it must be {sign} {self.low}")
+            raise ParameterError(
+                f"{self.name}: {value} is out of range, it must be {sign} {self.low}"
+            )
         if self.high is not None and value > self.high:
             raise ParameterError(f"{self.name}: {value} is out of range, it must be <= {self.high}")
         return value
@@ -105,8 +113,11 @@ class Schema:
         raise KeyError(name)
 
     def defaults(self) -> dict:
-        return {p.name: (list(p.default) if isinstance(p.default, (list, tuple)) else p.default)
-                for p in self.params}
+        """Every parameter at its default."""
+        return {
+            p.name: (list(p.default) if isinstance(p.default, (list, tuple)) else p.default)
+            for p in self.params
+        }
 
     def validate(self, values: Mapping[str, Any], base: Mapping[str, Any] | None = None) -> dict:
         """Validate ``values`` on top of ``base`` (defaults if None); return the merged set.

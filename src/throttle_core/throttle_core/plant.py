@@ -14,6 +14,7 @@ of draws (batches), through the backend ``xp`` of :mod:`throttle_core.ops`.
 This is the controller's own model (same maps, same delay law).  The
 test-stand engine of :mod:`throttle_core.teststand` is the one that is not.
 """
+
 from __future__ import annotations
 
 import math
@@ -79,8 +80,10 @@ def rk4_step(dynamics, t, x, u, dt):
     k2 = dynamics(t + dt / 2, tuple(a + dt / 2 * b for a, b in zip(x, k1)), u)
     k3 = dynamics(t + dt / 2, tuple(a + dt / 2 * b for a, b in zip(x, k2)), u)
     k4 = dynamics(t + dt, tuple(a + dt * b for a, b in zip(x, k3)), u)
-    return tuple(a + dt / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
-                 for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4))
+    return tuple(
+        a + dt / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
+        for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4)
+    )
 
 
 class DelayLine:
@@ -146,10 +149,23 @@ class EnginePlant:
         None: one engine on Python floats; else ``n`` parallel draws (numpy).
     """
 
-    def __init__(self, maps: EngineMaps, *, ct=1.0, max_flow=0.18, inertia=0.35,
-                 fuel_delay=0.0, delay_cycles=0.0, temperature=300.0,
-                 load: LoadProfile | None = None, sample_period=0.012, substeps=6,
-                 plate_rate=math.radians(900.0), plate_range=None, n=None):
+    def __init__(
+        self,
+        maps: EngineMaps,
+        *,
+        ct=1.0,
+        max_flow=0.18,
+        inertia=0.35,
+        fuel_delay=0.0,
+        delay_cycles=0.0,
+        temperature=300.0,
+        load: LoadProfile | None = None,
+        sample_period=0.012,
+        substeps=6,
+        plate_rate=math.radians(900.0),
+        plate_range=None,
+        n=None,
+    ):
         xp = self.xp = ops.backend(n)
         self.maps = maps
         self.m = maps.on(xp)
@@ -211,8 +227,9 @@ class EnginePlant:
     # ------------------------------------------------------------- run
     def steady_state(self, speed, load_torque):
         """Air mass [kg] and plate angle [rad] holding ``speed`` against ``load_torque``."""
-        mass, plate = self.m.steady_state(speed, load_torque, self.max_flow, self.temperature,
-                                          self.ct)
+        mass, plate = self.m.steady_state(
+            speed, load_torque, self.max_flow, self.temperature, self.ct
+        )
         return mass, self.xp.clip(plate, *self.plate_range)
 
     def reset(self, speed, t=0.0):

@@ -14,6 +14,7 @@ With ``n`` None a core works on Python floats (the graph: one engine); with
 :class:`~throttle_core.timing.Health` that its node reports on
 ``/diagnostics``.
 """
+
 from __future__ import annotations
 
 import importlib
@@ -43,7 +44,7 @@ def nan_signals(topic: str) -> dict:
 
 
 def check_outputs(name: str, outputs: dict) -> None:
-    """Raise ValueError unless ``outputs`` holds exactly the declared signals of the node's topics."""
+    """Raise ValueError unless ``outputs`` holds exactly the declared signals of its topics."""
     spec = NODES[name]
     for topic, values in outputs.items():
         if topic not in spec.outputs:
@@ -51,8 +52,10 @@ def check_outputs(name: str, outputs: dict) -> None:
         expected = set(TOPICS[topic].signals)
         got = {k for k in values if not k.startswith("preview_")}
         if got != expected:
-            raise ValueError(f"{name} on {topic}: missing {sorted(expected - got)}, "
-                             f"unknown {sorted(got - expected)}")
+            raise ValueError(
+                f"{name} on {topic}: missing {sorted(expected - got)}, "
+                f"unknown {sorted(got - expected)}"
+            )
 
 
 class Core:
@@ -123,10 +126,14 @@ class EnginePlantCore(Core):
         self.h_ns = int(round(self.h * 1e9))
         lo, hi = self.engine.plate_range
         stepper = stepper_from(p)
-        self.driver = ThrottleDriver(closed=lo, plate_range=(lo, hi), max_move=stepper.max_move,
-                                     period_ns=self.h_ns,
-                                     timeout_ns=int(p["watchdog.timeout_periods"] * self.h_ns),
-                                     future_ns=int(p["stamps.future_tolerance_periods"] * self.h_ns))
+        self.driver = ThrottleDriver(
+            closed=lo,
+            plate_range=(lo, hi),
+            max_move=stepper.max_move,
+            period_ns=self.h_ns,
+            timeout_ns=int(p["watchdog.timeout_periods"] * self.h_ns),
+            future_ns=int(p["stamps.future_tolerance_periods"] * self.h_ns),
+        )
         self.k = 0
         self.applied = self.xp.to_float(self.engine.plate)
         self.limp_home = False
@@ -140,14 +147,20 @@ class EnginePlantCore(Core):
         truth = self.engine.truth()
         meas = measure(truth, self.noise.sample(), self.xp)
         meas, action = self.faults.apply(t, meas)
-        truth = {**truth, "command_rad": self.applied, "limp_home": float(self.limp_home),
-                 "fault_active": float(self.faults.active(t))}
-        out = {"engine/speed": {"speed_rad_s": meas["speed_rad_s"]},
-               "engine/throttle_position": {"plate_rad": meas["plate_rad"]},
-               "engine/manifold_pressure": {"pressure_pa": meas["pressure_pa"]},
-               "engine/manifold_temperature": {"temperature_k": meas["temperature_k"]},
-               "engine/throttle_air_flow": {"flow_in_kg_s": meas["flow_in_kg_s"]},
-               "engine/ground_truth": truth}
+        truth = {
+            **truth,
+            "command_rad": self.applied,
+            "limp_home": float(self.limp_home),
+            "fault_active": float(self.faults.active(t)),
+        }
+        out = {
+            "engine/speed": {"speed_rad_s": meas["speed_rad_s"]},
+            "engine/throttle_position": {"plate_rad": meas["plate_rad"]},
+            "engine/manifold_pressure": {"pressure_pa": meas["pressure_pa"]},
+            "engine/manifold_temperature": {"temperature_k": meas["temperature_k"]},
+            "engine/throttle_air_flow": {"flow_in_kg_s": meas["flow_in_kg_s"]},
+            "engine/ground_truth": truth,
+        }
         return out, action
 
     def offer(self, stamp_ns: int, value: float, now_ns: int) -> str | None:
@@ -166,18 +179,24 @@ class EnginePlantCore(Core):
 
 def noise_sigmas(p: dict) -> dict:
     """Sensor noise sigma per channel (SI) from ``engine_plant`` parameters."""
-    return {"speed": rpm_to_rad_s(p["noise.speed_rpm"]), "pressure": p["noise.pressure_pa"],
-            "temperature": p["noise.temperature_k"], "flow_in": p["noise.flow_kg_s"]}
+    return {
+        "speed": rpm_to_rad_s(p["noise.speed_rpm"]),
+        "pressure": p["noise.pressure_pa"],
+        "temperature": p["noise.temperature_k"],
+        "flow_in": p["noise.flow_kg_s"],
+    }
 
 
 def load_profile(p: dict, torque=None) -> LoadProfile:
     """The dynamometer's load of ``engine_plant`` parameters."""
-    return LoadProfile(torque=p["load.torque_nm"] if torque is None else torque,
-                       step_times=tuple(p["load.step_times_s"]),
-                       step_torques=tuple(p["load.step_torques_nm"]),
-                       speed_coefficient=p["load.speed_coefficient_nm_s_rad"],
-                       speed_ref=rpm_to_rad_s(p["load.speed_ref_rpm"]),
-                       fade_speed=rpm_to_rad_s(p["load.fade_speed_rpm"]))
+    return LoadProfile(
+        torque=p["load.torque_nm"] if torque is None else torque,
+        step_times=tuple(p["load.step_times_s"]),
+        step_torques=tuple(p["load.step_torques_nm"]),
+        speed_coefficient=p["load.speed_coefficient_nm_s_rad"],
+        speed_ref=rpm_to_rad_s(p["load.speed_ref_rpm"]),
+        fade_speed=rpm_to_rad_s(p["load.fade_speed_rpm"]),
+    )
 
 
 def build_engine(p: dict, maps, n=None, truth: dict | None = None):
@@ -187,15 +206,22 @@ def build_engine(p: dict, maps, n=None, truth: dict | None = None):
     ``inertia``, ``fuel_delay``, ``delay_cycles``, ``load``) for batches.
     """
     o = truth or {}
-    load = LoadProfile(**{**load_profile(p).__dict__, **({"torque": o["load"]} if "load" in o else {})})
-    kwargs = dict(ct=o.get("ct", p["plant.ct"]), max_flow=o.get("max_flow", p["plant.max_kg_s"]),
-                  inertia=o.get("inertia", p["plant.inertia_kg_m2"]),
-                  fuel_delay=o.get("fuel_delay", p["plant.fuel_delay_s"]),
-                  delay_cycles=o.get("delay_cycles", p["plant.delay_cycles"]), load=load,
-                  sample_period=p["sample_period_s"], substeps=p["substeps"],
-                  plate_rate=deg_to_rad(p["plant.plate_rate_deg_s"]),
-                  plate_range=(deg_to_rad(p["stepper.min_deg"]), deg_to_rad(p["stepper.max_deg"])),
-                  n=n)
+    load = LoadProfile(
+        **{**load_profile(p).__dict__, **({"torque": o["load"]} if "load" in o else {})}
+    )
+    kwargs = dict(
+        ct=o.get("ct", p["plant.ct"]),
+        max_flow=o.get("max_flow", p["plant.max_kg_s"]),
+        inertia=o.get("inertia", p["plant.inertia_kg_m2"]),
+        fuel_delay=o.get("fuel_delay", p["plant.fuel_delay_s"]),
+        delay_cycles=o.get("delay_cycles", p["plant.delay_cycles"]),
+        load=load,
+        sample_period=p["sample_period_s"],
+        substeps=p["substeps"],
+        plate_rate=deg_to_rad(p["plant.plate_rate_deg_s"]),
+        plate_range=(deg_to_rad(p["stepper.min_deg"]), deg_to_rad(p["stepper.max_deg"])),
+        n=n,
+    )
     if p["engine"] == "teststand":
         teststand = importlib.import_module("throttle_core.teststand")
         return teststand.TestStandEngine.from_params(p, n=n, **kwargs)
@@ -219,16 +245,22 @@ class SensorFiltersCore(Core):
         pressure = inputs["engine/manifold_pressure"]["pressure_pa"]
         temperature = inputs["engine/manifold_temperature"]["temperature_k"]
         if self.n is None:
-            reason = invalid_reason({"speed_rad_s": speed, "pressure_pa": pressure,
-                                     "temperature_k": temperature})
+            reason = invalid_reason(
+                {"speed_rad_s": speed, "pressure_pa": pressure, "temperature_k": temperature}
+            )
             if reason:
                 self.health.report(ERROR, f"invalid measurement: {reason}")
                 return {"sensor_filters/state": nan_signals("sensor_filters/state")}
         self.health.good("filtering")
-        return {"sensor_filters/state": {
-            "speed_filtered_rad_s": self.filter.update(speed),
-            "air_mass_kg": self.air_mass(pressure, temperature), "pressure_pa": pressure,
-            "temperature_k": temperature, "speed_measured_rad_s": speed}}
+        return {
+            "sensor_filters/state": {
+                "speed_filtered_rad_s": self.filter.update(speed),
+                "air_mass_kg": self.air_mass(pressure, temperature),
+                "pressure_pa": pressure,
+                "temperature_k": temperature,
+                "speed_measured_rad_s": speed,
+            }
+        }
 
 
 class SpeedReferenceCore(Core):
@@ -248,8 +280,10 @@ class SpeedReferenceCore(Core):
         except ValueError as exc:
             raise ValueError(f"speed_reference: {exc}") from None
         count = int(math.floor(self.params["preview_horizon_s"] / self.h + 1e-9)) + 1
-        self.offsets = np.arange(count) * self.h
-        self.offsets_list = self.offsets.tolist()
+        # offsets in whole nanoseconds, as the message's time_from_start carries them
+        h_ns = int(round(self.h * 1e9))
+        self.offsets_list = [k * h_ns * 1e-9 for k in range(count)]
+        self.offsets = np.array(self.offsets_list)
 
     def step(self, stamp_ns, inputs):
         """Reference at sample k and the preview from it."""
@@ -259,20 +293,34 @@ class SpeedReferenceCore(Core):
         speeds, accels = self.reference.sample(t + self.offsets)
         self.health.good(f"{self.params['profile']} reference")
         speeds, accels = speeds.tolist(), accels.tolist()
-        return {"speed_reference": {"speed_rad_s": speeds[0], "accel_rad_s2": accels[0],
-                                    "preview_offsets_s": self.offsets_list,
-                                    "preview_speed_rad_s": speeds, "preview_accel_rad_s2": accels}}
+        return {
+            "speed_reference": {
+                "speed_rad_s": speeds[0],
+                "accel_rad_s2": accels[0],
+                "preview_offsets_s": self.offsets_list,
+                "preview_speed_rad_s": speeds,
+                "preview_accel_rad_s2": accels,
+            }
+        }
 
 
 def build_reference(p: dict) -> ref.Reference:
     """The reference of ``speed_reference`` parameters."""
     profile = p["profile"]
     if profile == "sine":
-        return ref.Sine(rpm_to_rad_s(p["mean_rpm"]), rpm_to_rad_s(p["amplitude_rpm"]),
-                        p["frequency_hz"], p["ramp_in_s"])
+        return ref.Sine(
+            rpm_to_rad_s(p["mean_rpm"]),
+            rpm_to_rad_s(p["amplitude_rpm"]),
+            p["frequency_hz"],
+            p["ramp_in_s"],
+        )
     if profile == "step":
-        return ref.SmoothStep(rpm_to_rad_s(p["step.initial_rpm"]), rpm_to_rad_s(p["step.final_rpm"]),
-                              p["step.time_s"], p["step.duration_s"])
+        return ref.SmoothStep(
+            rpm_to_rad_s(p["step.initial_rpm"]),
+            rpm_to_rad_s(p["step.final_rpm"]),
+            p["step.time_s"],
+            p["step.duration_s"],
+        )
     if profile == "table":
         return ref.Table(p["table.times_s"], rpm_to_rad_s(np.asarray(p["table.speeds_rpm"])))
     return ref.Constant(rpm_to_rad_s(p["mean_rpm"]))
@@ -295,27 +343,39 @@ class SpeedSurfaceCore(Core):
     def __init__(self, params, n=None, maps=None):
         super().__init__(params, n, maps)
         p = self.params
-        self.surface = SpeedSurface(self.maps, sample_period=self.h, n=n,
-                                    filter_time_constant=p["speed_filter_time_constant_s"],
-                                    filter_reference=p["filter_reference"], **self._gains(p))
+        self.surface = SpeedSurface(
+            self.maps,
+            sample_period=self.h,
+            n=n,
+            filter_time_constant=p["speed_filter_time_constant_s"],
+            filter_reference=p["filter_reference"],
+            **self._gains(p),
+        )
         self.guard = ref.ReferenceGuard(
             min_speed=rpm_to_rad_s(p["reference.min_speed_rpm"]),
             max_speed=rpm_to_rad_s(p["reference.max_speed_rpm"]),
             max_accel=rpm_to_rad_s(p["reference.max_accel_rpm_s"]),
-            max_jerk=rpm_to_rad_s(p["reference.max_jerk_rpm_s2"]), sample_period=self.h)
+            max_jerk=rpm_to_rad_s(p["reference.max_jerk_rpm_s2"]),
+            sample_period=self.h,
+        )
         self.ct_bounds = _bounds(p, "ct", "model.ct")
         self.short_preview = 0
+        self._last_stamp: int | None = None
 
     @staticmethod
     def _gains(p):
-        return dict(lambda1=p["lambda1"], inertia=p["model.inertia_kg_m2"],
-                    load_torque=p["model.load_torque_nm"], advance=p["time_advance.mode"],
-                    fuel_delay=p["time_advance.fuel_delay_s"],
-                    delay_cycles=p["time_advance.delay_cycles"],
-                    extra_advance=p["time_advance.extra_s"],
-                    switching_gain=rpm_to_rad_s(p["robust.switching_gain_rpm_s"]),
-                    boundary_layer=rpm_to_rad_s(p["robust.boundary_layer_rpm"]),
-                    integral_gain=p["robust.integral_gain_1_s2"])
+        return dict(
+            lambda1=p["lambda1"],
+            inertia=p["model.inertia_kg_m2"],
+            load_torque=p["model.load_torque_nm"],
+            advance=p["time_advance.mode"],
+            fuel_delay=p["time_advance.fuel_delay_s"],
+            delay_cycles=p["time_advance.delay_cycles"],
+            extra_advance=p["time_advance.extra_s"],
+            switching_gain=rpm_to_rad_s(p["robust.switching_gain_rpm_s"]),
+            boundary_layer=rpm_to_rad_s(p["robust.boundary_layer_rpm"]),
+            integral_gain=p["robust.integral_gain_1_s2"],
+        )
 
     def apply(self, changed):
         """Gains, advance model and robust terms change live; filter and integral carry on."""
@@ -324,14 +384,21 @@ class SpeedSurfaceCore(Core):
 
     def lagged_initials(self):
         """The nominal C_t until the first estimate."""
-        return {"adaptation/estimates": {"ct_hat": self.params["model.ct"],
-                                         "max_hat_kg_s": NAN, "mean_flow_in_des_kg_s": NAN}}
+        return {
+            "adaptation/estimates": {
+                "ct_hat": self.params["model.ct"],
+                "max_hat_kg_s": NAN,
+                "mean_flow_in_des_kg_s": NAN,
+            }
+        }
 
     def check_lagged(self, topic, values):
         """An estimate outside the adaptation's projection bounds is refused."""
         if self.n is None and not _in_bounds(values.get("ct_hat", NAN), self.ct_bounds):
-            return f"ct_hat {values.get('ct_hat')} outside [{self.ct_bounds[0]:g}, " \
-                   f"{self.ct_bounds[1]:g}]"
+            return (
+                f"ct_hat {values.get('ct_hat')} outside [{self.ct_bounds[0]:g}, "
+                f"{self.ct_bounds[1]:g}]"
+            )
         return None
 
     def step(self, stamp_ns, inputs):
@@ -345,8 +412,11 @@ class SpeedSurfaceCore(Core):
         if not (math.isfinite(w_req) and math.isfinite(a_req)):
             self.health.report(ERROR, "reference is not finite")
             return {"speed_surface/state": out}
+        dt = None if self._last_stamp is None else (stamp_ns - self._last_stamp) * 1e-9
+        self._last_stamp = stamp_ns
         w_des, a_des, preview_acc, limited = self.guard.apply(
-            w_req, a_req, r.get("preview_speed_rad_s"), r.get("preview_accel_rad_s2"))
+            w_req, a_req, r.get("preview_speed_rad_s"), r.get("preview_accel_rad_s2"), dt
+        )
         if self.n is None and not (math.isfinite(speed) and _in_bounds(ct_hat, self.ct_bounds)):
             self.health.report(ERROR, "non-finite input (speed or C_t estimate)")
             return {"speed_surface/state": out}
@@ -354,21 +424,30 @@ class SpeedSurfaceCore(Core):
         offsets = r.get("preview_offsets_s")
         if offsets is not None and len(offsets) > 1:
             preview = ops.Table1D.from_lists(offsets, preview_acc)
-            if self.surface.advance == "preview" and \
-                    offsets[-1] + 1e-9 < xp.to_float(self.surface.advance_time(speed)):
-                preview = None          # beyond the preview: eq (22) instead, and say so
+            if self.surface.advance == "preview" and offsets[-1] + 1e-9 < xp.to_float(
+                self.surface.advance_time(speed)
+            ):
+                preview = None  # beyond the preview: eq (22) instead, and say so
                 self.short_preview += 1
         sp = self.surface.update(speed, w_des, a_des, ct_hat, preview)
         if limited:
-            self.health.report(WARN, "reference outside its limits: followed only within "
-                                     "max speed, acceleration and jerk")
+            self.health.report(
+                WARN,
+                "reference outside its limits: followed only within "
+                "max speed, acceleration and jerk",
+            )
         elif preview is None and self.surface.advance == "preview":
             self.health.report(WARN, "no preview covering the time advance: eq (22) used")
         else:
             self.health.good("tracking")
         out.update(sp)
-        out.update(speed_des_rad_s=w_des, accel_des_rad_s2=a_des, ct_hat=ct_hat,
-                   saturated=sp["saturated"] * 1.0, reference_limited=float(limited))
+        out.update(
+            speed_des_rad_s=w_des,
+            accel_des_rad_s2=a_des,
+            ct_hat=ct_hat,
+            saturated=sp["saturated"] * 1.0,
+            reference_limited=float(limited),
+        )
         return {"speed_surface/state": out}
 
 
@@ -392,9 +471,15 @@ class _ActuatorCore(Core):
         """Latch a fault (True if this tripped it)."""
         return self.supervisor.trip(reason)
 
-    def safe_command(self):
-        """One period of the stepper towards the safe angle (a tripped or inactive actuator)."""
-        return self.stepper.update(NAN, False)
+    #: the state topic of this actuator
+    state_topic = ""
+
+    def safe_outputs(self) -> dict:
+        """One period of the stepper towards the safe angle, without a sample (stale inputs)."""
+        command = self.stepper.update(NAN, False)
+        state = nan_signals(self.state_topic)
+        state.update(command_rad=command, enabled=0.0)
+        return {"throttle/command": {"plate_rad": command}, self.state_topic: state}
 
     def actuate(self, plate_des, valid: bool, plate_meas):
         """The stepper command for this sample; (command, tracking)."""
@@ -415,26 +500,34 @@ class _ActuatorCore(Core):
 
 def stepper_from(p: dict, n=None) -> StepperThrottle:
     """The stepper of a node's ``stepper.*`` and ``safe_angle_deg`` parameters."""
-    return StepperThrottle(step=deg_to_rad(p["stepper.step_deg"]),
-                           max_rate=deg_to_rad(p["stepper.max_rate_deg_s"]),
-                           sample_period=p["sample_period_s"],
-                           angle_range=(deg_to_rad(p["stepper.min_deg"]),
-                                        deg_to_rad(p["stepper.max_deg"])),
-                           safe_angle=deg_to_rad(p["safe_angle_deg"]), n=n)
+    return StepperThrottle(
+        step=deg_to_rad(p["stepper.step_deg"]),
+        max_rate=deg_to_rad(p["stepper.max_rate_deg_s"]),
+        sample_period=p["sample_period_s"],
+        angle_range=(deg_to_rad(p["stepper.min_deg"]), deg_to_rad(p["stepper.max_deg"])),
+        safe_angle=deg_to_rad(p["safe_angle_deg"]),
+        n=n,
+    )
 
 
 class ManifoldSurfaceCore(_ActuatorCore):
     """The manifold air-mass surface (eqs 11-18) and the stepper throttle actuator."""
 
     node = "manifold_surface"
+    state_topic = "manifold_surface/state"
 
     def __init__(self, params, n=None, maps=None):
         super().__init__(params, n, maps)
         p = self.params
-        self.surface = ManifoldMassSurface(self.maps, lambda2=p["lambda2"],
-                                           filter_time_constant=p["mass_filter_time_constant_s"],
-                                           sample_period=self.h, form=p["form"],
-                                           pri_floor=p["pri_floor"], n=n)
+        self.surface = ManifoldMassSurface(
+            self.maps,
+            lambda2=p["lambda2"],
+            filter_time_constant=p["mass_filter_time_constant_s"],
+            sample_period=self.h,
+            form=p["form"],
+            pri_floor=p["pri_floor"],
+            n=n,
+        )
         self.max_bounds = _bounds(p, "max", "model.max_kg_s")
 
     def apply(self, changed):
@@ -444,14 +537,21 @@ class ManifoldSurfaceCore(_ActuatorCore):
 
     def lagged_initials(self):
         """The nominal MAX until the first estimate."""
-        return {"adaptation/estimates": {"ct_hat": NAN, "max_hat_kg_s": self.params["model.max_kg_s"],
-                                         "mean_flow_in_des_kg_s": NAN}}
+        return {
+            "adaptation/estimates": {
+                "ct_hat": NAN,
+                "max_hat_kg_s": self.params["model.max_kg_s"],
+                "mean_flow_in_des_kg_s": NAN,
+            }
+        }
 
     def check_lagged(self, topic, values):
         """An estimate outside the adaptation's projection bounds is refused."""
         if self.n is None and not _in_bounds(values.get("max_hat_kg_s", NAN), self.max_bounds):
-            return f"max_hat_kg_s {values.get('max_hat_kg_s')} outside " \
-                   f"[{self.max_bounds[0]:g}, {self.max_bounds[1]:g}]"
+            return (
+                f"max_hat_kg_s {values.get('max_hat_kg_s')} outside "
+                f"[{self.max_bounds[0]:g}, {self.max_bounds[1]:g}]"
+            )
         return None
 
     def step(self, stamp_ns, inputs):
@@ -462,7 +562,10 @@ class ManifoldSurfaceCore(_ActuatorCore):
         mass_des = inputs["speed_surface/state"]["mass_des_kg"]
         plate_meas = inputs["engine/throttle_position"]["plate_rad"]
         max_hat = inputs["adaptation/estimates"]["max_hat_kg_s"]
-        valid = xp.all_finite(mass, speed, pressure, mass_des, plate_meas, max_hat)
+        # every value of the inputs, used or not: one NaN anywhere means a source is broken
+        valid = xp.all_finite(
+            *f.values(), *inputs["speed_surface/state"].values(), plate_meas, max_hat
+        ) & (max_hat > 0.0)
         valid = bool(valid) if self.n is None else bool(np.all(valid))
         out = nan_signals("manifold_surface/state")
         if valid:
@@ -485,21 +588,38 @@ class AdaptationCore(Core):
     def __init__(self, params, n=None, maps=None):
         super().__init__(params, n, maps)
         p = self.params
-        self.ct = CtAdaptation(law=p["ct.law"], gain=p["ct.gain"], nominal=p["model.ct"],
-                               min_ratio=p["ct.min_ratio"], max_ratio=p["ct.max_ratio"],
-                               sample_period=self.h, inertia=p["model.inertia_kg_m2"],
-                               load_torque=p["model.load_torque_nm"], n=n)
-        self.max = MaxAdaptation(law=p["max.law"], gain=p["max.gain"], nominal=p["model.max_kg_s"],
-                                 min_ratio=p["max.min_ratio"], max_ratio=p["max.max_ratio"],
-                                 sample_period=self.h,
-                                 average_time_constant=p["max.average_time_constant_s"], n=n)
+        self.ct = CtAdaptation(
+            law=p["ct.law"],
+            gain=p["ct.gain"],
+            nominal=p["model.ct"],
+            min_ratio=p["ct.min_ratio"],
+            max_ratio=p["ct.max_ratio"],
+            sample_period=self.h,
+            inertia=p["model.inertia_kg_m2"],
+            load_torque=p["model.load_torque_nm"],
+            n=n,
+        )
+        self.max = MaxAdaptation(
+            law=p["max.law"],
+            gain=p["max.gain"],
+            nominal=p["model.max_kg_s"],
+            min_ratio=p["max.min_ratio"],
+            max_ratio=p["max.max_ratio"],
+            sample_period=self.h,
+            average_time_constant=p["max.average_time_constant_s"],
+            n=n,
+        )
 
     def apply(self, changed):
         """Laws, gains and the model change live; the estimates carry on."""
         p = self.params
         for est, prefix in ((self.ct, "ct"), (self.max, "max")):
-            est.configure(law=p[f"{prefix}.law"], gain=p[f"{prefix}.gain"],
-                          min_ratio=p[f"{prefix}.min_ratio"], max_ratio=p[f"{prefix}.max_ratio"])
+            est.configure(
+                law=p[f"{prefix}.law"],
+                gain=p[f"{prefix}.gain"],
+                min_ratio=p[f"{prefix}.min_ratio"],
+                max_ratio=p[f"{prefix}.max_ratio"],
+            )
         self.ct.set_model(inertia=p["model.inertia_kg_m2"], load_torque=p["model.load_torque_nm"])
 
     def step(self, stamp_ns, inputs):
@@ -509,30 +629,47 @@ class AdaptationCore(Core):
         self.ct.update(sp["s1_rad_s"], sp["torque_des_nm"], hold)
         self.max.update(mf["s2_kg"], mf["flow_in_des_kg_s"], hold)
         self.health.good(f"C_t law {self.ct.law}, MAX law {self.max.law}")
-        return {"adaptation/estimates": {"ct_hat": self.ct.value, "max_hat_kg_s": self.max.value,
-                                         "mean_flow_in_des_kg_s": self.max.mean_flow}}
+        return {
+            "adaptation/estimates": {
+                "ct_hat": self.ct.value,
+                "max_hat_kg_s": self.max.value,
+                "mean_flow_in_des_kg_s": self.max.mean_flow,
+            }
+        }
 
 
 class PIControllerCore(_ActuatorCore):
     """The PI baseline (with feedforward and anti-windup) and its stepper actuator."""
 
     node = "pi_controller"
+    state_topic = "pi_controller/state"
 
     def __init__(self, params, n=None, maps=None):
         super().__init__(params, n, maps)
         p = self.params
         self.pi = PISpeedController(
-            self.maps, sample_period=self.h, load_torque=p["model.load_torque_nm"],
-            max_flow=p["model.max_kg_s"], temperature=p["temperature_k"],
-            inertia=p["model.inertia_kg_m2"], filter_time_constant=p["speed_filter_time_constant_s"],
-            angle_range=(self.stepper.min_angle, self.stepper.max_angle), n=n, **self._gains(p))
+            self.maps,
+            sample_period=self.h,
+            load_torque=p["model.load_torque_nm"],
+            max_flow=p["model.max_kg_s"],
+            temperature=p["temperature_k"],
+            inertia=p["model.inertia_kg_m2"],
+            filter_time_constant=p["speed_filter_time_constant_s"],
+            angle_range=(self.stepper.min_angle, self.stepper.max_angle),
+            n=n,
+            **self._gains(p),
+        )
         self._started = False
 
     @staticmethod
     def _gains(p):
         # deg per rpm -> rad per rad/s: (pi/180) / (pi/30) = 1/6
-        return dict(kp=p["kp_deg_per_rpm"] / 6.0, ki=p["ki_deg_per_rpm_s"] / 6.0,
-                    feedforward=p["feedforward"], advance=p["time_advance_s"])
+        return dict(
+            kp=p["kp_deg_per_rpm"] / 6.0,
+            ki=p["ki_deg_per_rpm_s"] / 6.0,
+            feedforward=p["feedforward"],
+            advance=p["time_advance_s"],
+        )
 
     def apply(self, changed):
         """Gains and feedforward change live; the integrator carries on."""
@@ -545,7 +682,7 @@ class PIControllerCore(_ActuatorCore):
         r = inputs["speed_reference"]
         plate_meas = inputs["engine/throttle_position"]["plate_rad"]
         w_des, a_des = r["speed_rad_s"], r["accel_rad_s2"]
-        valid = xp.all_finite(speed, w_des, a_des, plate_meas)
+        valid = xp.all_finite(*inputs["sensor_filters/state"].values(), w_des, a_des, plate_meas)
         valid = bool(valid) if self.n is None else bool(np.all(valid))
         out = nan_signals("pi_controller/state")
         plate_des = NAN
@@ -553,22 +690,37 @@ class PIControllerCore(_ActuatorCore):
             preview = None
             offsets = r.get("preview_offsets_s")
             if offsets is not None and len(offsets) > 1:
-                preview = (ops.Table1D.from_lists(offsets, r["preview_speed_rad_s"]),
-                           ops.Table1D.from_lists(offsets, r["preview_accel_rad_s2"]))
+                preview = (
+                    ops.Table1D.from_lists(offsets, r["preview_speed_rad_s"]),
+                    ops.Table1D.from_lists(offsets, r["preview_accel_rad_s2"]),
+                )
             if self.supervisor.state == "armed":
                 self.pi.reset(plate_meas, w_des, a_des, preview)
             res = self.pi.update(speed, w_des, a_des, preview)
             plate_des = res["plate_des_rad"]
             out.update(res)
         command, tracking = self.actuate(plate_des, valid, plate_meas)
-        out.update(command_rad=command, speed_des_rad_s=w_des, accel_des_rad_s2=a_des,
-                   enabled=float(tracking))
+        out.update(
+            command_rad=command,
+            speed_des_rad_s=w_des,
+            accel_des_rad_s2=a_des,
+            enabled=float(tracking),
+        )
         return {"throttle/command": {"plate_rad": command}, "pi_controller/state": out}
 
 
-CORES = {cls.node: cls for cls in (EnginePlantCore, SensorFiltersCore, SpeedReferenceCore,
-                                   SpeedSurfaceCore, ManifoldSurfaceCore, AdaptationCore,
-                                   PIControllerCore)}
+CORES = {
+    cls.node: cls
+    for cls in (
+        EnginePlantCore,
+        SensorFiltersCore,
+        SpeedReferenceCore,
+        SpeedSurfaceCore,
+        ManifoldSurfaceCore,
+        AdaptationCore,
+        PIControllerCore,
+    )
+}
 
 
 def core_class(name: str):
@@ -580,4 +732,3 @@ def core_class(name: str):
 def live_parameters(name: str) -> set:
     """Parameters of node ``name`` that may change while it runs (the rest are read-only)."""
     return {p.name for p in NODES[name].schema.params if not p.read_only}
-

@@ -6,6 +6,7 @@ ahead, used by the speed surface's ``preview`` advance) is exact.  Steps are
 smoothed (a minimum-jerk blend): a raw step would turn the eq (22)
 extrapolation's ``n^2/2`` term into a spike.
 """
+
 from __future__ import annotations
 
 import math
@@ -16,13 +17,14 @@ import numpy as np
 def _smoothstep(u):
     """Minimum-jerk blend ``10u^3 - 15u^4 + 6u^5`` on [0, 1] and its derivative in u."""
     u = np.clip(u, 0.0, 1.0)
-    return u ** 3 * (10 - 15 * u + 6 * u * u), 30 * u * u * (1 - u) ** 2
+    return u**3 * (10 - 15 * u + 6 * u * u), 30 * u * u * (1 - u) ** 2
 
 
 class Reference:
     """Base class: ``sample(t) -> (w_des, wdot_des)``."""
 
     def sample(self, t):
+        """Speed [rad/s] and acceleration [rad/s^2] at ``t`` [s]."""
         raise NotImplementedError
 
     def preview(self, t, offsets):
@@ -41,6 +43,7 @@ class Sine(Reference):
         self.ramp_in = float(ramp_in)
 
     def sample(self, t):
+        """Speed [rad/s] and acceleration [rad/s^2] at ``t`` [s]."""
         t = np.asarray(t, dtype=float)
         omega = 2.0 * math.pi * self.frequency
         if self.ramp_in > 0.0:
@@ -62,6 +65,7 @@ class SmoothStep(Reference):
         self.time, self.duration = float(time), float(duration)
 
     def sample(self, t):
+        """Speed [rad/s] and acceleration [rad/s^2] at ``t`` [s]."""
         t = np.asarray(t, dtype=float)
         if self.duration <= 0.0:
             return np.where(t >= self.time, self.final, self.initial), np.zeros_like(t)
@@ -87,6 +91,7 @@ class Table(Reference):
         self._slopes = np.concatenate([[0.0], slopes, [0.0]])
 
     def sample(self, t):
+        """Speed [rad/s] and acceleration [rad/s^2] at ``t`` [s]."""
         t = np.asarray(t, dtype=float)
         speed = np.interp(t, self.times, self.speeds)
         accel = self._slopes[np.searchsorted(self.times, t, side="right")]
@@ -100,6 +105,7 @@ class Constant(Reference):
         self.speed = float(speed)
 
     def sample(self, t):
+        """Speed [rad/s] and acceleration [rad/s^2] at ``t`` [s]."""
         t = np.asarray(t, dtype=float)
         return np.full_like(t, self.speed), np.zeros_like(t)
 
@@ -127,8 +133,17 @@ class ReferenceGuard:
     tolerance : float, rad/s; speed mismatch below which the two count as equal
     """
 
-    def __init__(self, *, min_speed, max_speed, max_accel, max_jerk, sample_period,
-                 time_constant=0.1, tolerance=0.1):
+    def __init__(
+        self,
+        *,
+        min_speed,
+        max_speed,
+        max_accel,
+        max_jerk,
+        sample_period,
+        time_constant=0.1,
+        tolerance=0.1,
+    ):
         if not 0.0 <= min_speed < max_speed:
             raise ValueError("reference limits need 0 <= min_speed < max_speed")
         self.min_speed, self.max_speed = float(min_speed), float(max_speed)
@@ -136,16 +151,20 @@ class ReferenceGuard:
         self.h = float(sample_period)
         self.time_constant = float(time_constant)
         self.tolerance = float(tolerance)
-        self.state: tuple | None = None          # (speed, accel) of the guard
+        self.state: tuple | None = None  # (speed, accel) of the guard
         self.last_request: tuple | None = None
         self.locked = False
         self.limited_samples = 0
 
-    def _feasible_step(self, w0, a0, w1, a1) -> bool:
-        """From (w0, a0) to (w1, a1) in one sample within every limit."""
-        return (self.min_speed <= w1 <= self.max_speed and abs(a1) <= self.max_accel
-                and abs(a1 - a0) <= self.max_jerk * self.h * (1.0 + 1e-9)
-                and abs(w1 - w0 - 0.5 * self.h * (a0 + a1)) <= self.tolerance)
+    def _feasible_step(self, w0, a0, w1, a1, dt=None) -> bool:
+        """From (w0, a0) to (w1, a1) in ``dt`` (one sample) within every limit."""
+        dt = self.h if dt is None else dt
+        return (
+            self.min_speed <= w1 <= self.max_speed
+            and abs(a1) <= self.max_accel
+            and abs(a1 - a0) <= self.max_jerk * dt * (1.0 + 1e-9) + 1e-9
+            and abs(w1 - w0 - 0.5 * dt * (a0 + a1)) <= self.tolerance
+        )
 
     def _govern(self, w, a, w_req, a_req):
         """One sample of the guard's trajectory towards the (clamped) request."""
@@ -162,12 +181,14 @@ class ReferenceGuard:
         w_new = w + 0.5 * self.h * (a + a_new)
         return w_new, a_new
 
-    def apply(self, speed, accel, preview_speeds=None, preview_accels=None):
+    def apply(self, speed, accel, preview_speeds=None, preview_accels=None, dt=None):
         """Guard one sample of the reference.
 
         Parameters
         ----------
         speed, accel : the request now [rad/s, rad/s^2]
+        dt : time since the previous request [s] (default one sample period; in real time
+            the stamps' own spacing)
         preview_speeds, preview_accels : the request at the preview points
             (every sample period from now, point 0 = now), or None
 
@@ -179,16 +200,19 @@ class ReferenceGuard:
         if self.state is None:
             w0 = min(max(speed, self.min_speed), self.max_speed)
             a0 = min(max(accel, -self.max_accel), self.max_accel)
-            self.locked = (w0 == speed and a0 == accel)
+            self.locked = w0 == speed and a0 == accel
             self.state = (w0, a0)
-        elif self.locked and self._feasible_step(*self.last_request, speed, accel):
+        elif self.locked and self._feasible_step(*self.last_request, speed, accel, dt):
             self.state = (speed, accel)
         else:
             self.locked = False
             self.state = self._govern(*self.state, speed, accel)
-            if abs(self.state[0] - speed) <= self.tolerance and \
-                    abs(self.state[1] - accel) <= self.max_jerk * self.h and \
-                    self.min_speed <= speed <= self.max_speed and abs(accel) <= self.max_accel:
+            if (
+                abs(self.state[0] - speed) <= self.tolerance
+                and abs(self.state[1] - accel) <= self.max_jerk * self.h
+                and self.min_speed <= speed <= self.max_speed
+                and abs(accel) <= self.max_accel
+            ):
                 self.state, self.locked = (speed, accel), True
         self.last_request = (speed, accel)
         limited = not self.locked

@@ -15,6 +15,7 @@ Signals are named with their unit (``s1_rad_s``, ``torque_des_nm``); the
 cores' result dicts, the messages, the bag reader and the analysis all use
 these names.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -65,56 +66,199 @@ class Topic:
     qos: str
     description: str
     joint: str = ""
-    rate: str = "83.3 Hz (one per sample)"
+    rate: str = "one per sample: 83.3 Hz in real time, as fast as the graph runs in lock-step"
     relative: bool = True
 
 
-TOPICS = {t.name: t for t in (
-    Topic("engine/speed", JOINT_STATE, "joint_velocity", ("speed_rad_s",), "sensor",
-          "crankshaft speed, measured (noisy) [rad/s]", joint=CRANKSHAFT),
-    Topic("engine/throttle_position", JOINT_STATE, "joint_position", ("plate_rad",), "sensor",
-          "throttle plate angle, measured [rad]", joint=THROTTLE_PLATE),
-    Topic("engine/manifold_pressure", FLUID_PRESSURE, "pressure", ("pressure_pa",), "sensor",
-          "manifold pressure [Pa]"),
-    Topic("engine/manifold_temperature", TEMPERATURE, "temperature", ("temperature_k",), "sensor",
-          "manifold air temperature (deg C in the message)"),
-    Topic("engine/throttle_air_flow", JOINT_STATE, "signals", ("flow_in_kg_s",), "sensor",
-          "throttle-body air flow, measured"),
-    Topic("engine/ground_truth", JOINT_STATE, "signals",
-          ("speed_rad_s", "air_mass_kg", "pressure_pa", "temperature_k", "plate_rad",
-           "torque_delayed_nm", "torque_now_nm", "load_nm", "flow_in_kg_s", "flow_out_kg_s",
-           "delay_s", "command_rad", "limp_home", "fault_active"), "state",
-          "the simulated engine's true state (no controller reads it)"),
-    Topic("speed_reference", JOINT_TRAJECTORY, "trajectory",
-          ("speed_rad_s", "accel_rad_s2"), "state",
-          "point i at time_from_start i*h: velocities [w_des rad/s], accelerations "
-          "[wdot_des rad/s^2]; point 0 now, the rest the preview", joint=CRANKSHAFT),
-    Topic("sensor_filters/state", JOINT_STATE, "signals",
-          ("speed_filtered_rad_s", "air_mass_kg", "pressure_pa", "temperature_k",
-           "speed_measured_rad_s"), "state", "filtered speed, air mass by the gas law"),
-    Topic("speed_surface/state", JOINT_STATE, "signals",
-          ("s1_rad_s", "torque_des_nm", "mass_des_kg", "accel_used_rad_s2", "advance_s",
-           "speed_ref_used_rad_s", "speed_des_rad_s", "accel_des_rad_s2", "ct_hat",
-           "switching_nm", "integral_nm", "saturated", "reference_limited"), "state",
-          "S1, desired torque and air mass, the terms of eqs (9), (20)-(23)"),
-    Topic("manifold_surface/state", JOINT_STATE, "signals",
-          ("s2_kg", "mass_des_filtered_kg", "mass_des_rate_kg_s", "flow_out_hat_kg_s",
-           "flow_in_des_kg_s", "plate_des_rad", "command_rad", "max_hat_kg_s", "saturated",
-           "enabled"), "state", "S2, desired throttle flow, the terms of eqs (15)-(18)"),
-    Topic("adaptation/estimates", JOINT_STATE, "signals",
-          ("ct_hat", "max_hat_kg_s", "mean_flow_in_des_kg_s"), "state",
-          "C_t and MAX estimates after sample k, used from sample k+1"),
-    Topic("pi_controller/state", JOINT_STATE, "signals",
-          ("error_rad_s", "feedforward_rad", "plate_des_rad", "command_rad", "speed_des_rad_s",
-           "accel_des_rad_s2", "enabled"), "state", "the PI baseline's terms"),
-    Topic("throttle/command", JOINT_STATE, "joint_position", ("plate_rad",), "command",
-          "throttle plate angle after the stepper [rad]", joint=THROTTLE_PLATE),
-    Topic("/clock", CLOCK_MSG, "clock", (), "clock",
-          "sample time (lock-step only); remap it per vehicle", relative=False),
-    Topic("/diagnostics", DIAGNOSTIC_ARRAY, "diagnostics", (), "diagnostics",
-          "one status per node: health, loop period, jitter, compute time, latency, late and "
-          "refused messages", rate="1 Hz", relative=False),
-)}
+TOPICS = {
+    t.name: t
+    for t in (
+        Topic(
+            "engine/speed",
+            JOINT_STATE,
+            "joint_velocity",
+            ("speed_rad_s",),
+            "sensor",
+            "crankshaft speed, measured (noisy) [rad/s]",
+            joint=CRANKSHAFT,
+        ),
+        Topic(
+            "engine/throttle_position",
+            JOINT_STATE,
+            "joint_position",
+            ("plate_rad",),
+            "sensor",
+            "throttle plate angle, measured [rad]",
+            joint=THROTTLE_PLATE,
+        ),
+        Topic(
+            "engine/manifold_pressure",
+            FLUID_PRESSURE,
+            "pressure",
+            ("pressure_pa",),
+            "sensor",
+            "manifold pressure [Pa]",
+        ),
+        Topic(
+            "engine/manifold_temperature",
+            TEMPERATURE,
+            "temperature",
+            ("temperature_k",),
+            "sensor",
+            "manifold air temperature (deg C in the message)",
+        ),
+        Topic(
+            "engine/throttle_air_flow",
+            JOINT_STATE,
+            "signals",
+            ("flow_in_kg_s",),
+            "sensor",
+            "throttle-body air flow, measured",
+        ),
+        Topic(
+            "engine/ground_truth",
+            JOINT_STATE,
+            "signals",
+            (
+                "speed_rad_s",
+                "air_mass_kg",
+                "pressure_pa",
+                "temperature_k",
+                "plate_rad",
+                "torque_delayed_nm",
+                "torque_now_nm",
+                "load_nm",
+                "flow_in_kg_s",
+                "flow_out_kg_s",
+                "delay_s",
+                "command_rad",
+                "limp_home",
+                "fault_active",
+            ),
+            "state",
+            "the simulated engine's true state (no controller reads it)",
+        ),
+        Topic(
+            "speed_reference",
+            JOINT_TRAJECTORY,
+            "trajectory",
+            ("speed_rad_s", "accel_rad_s2"),
+            "state",
+            "point i at time_from_start i*h: velocities [w_des rad/s], accelerations "
+            "[wdot_des rad/s^2]; point 0 now, the rest the preview",
+            joint=CRANKSHAFT,
+        ),
+        Topic(
+            "sensor_filters/state",
+            JOINT_STATE,
+            "signals",
+            (
+                "speed_filtered_rad_s",
+                "air_mass_kg",
+                "pressure_pa",
+                "temperature_k",
+                "speed_measured_rad_s",
+            ),
+            "state",
+            "filtered speed, air mass by the gas law",
+        ),
+        Topic(
+            "speed_surface/state",
+            JOINT_STATE,
+            "signals",
+            (
+                "s1_rad_s",
+                "torque_des_nm",
+                "mass_des_kg",
+                "accel_used_rad_s2",
+                "advance_s",
+                "speed_ref_used_rad_s",
+                "speed_des_rad_s",
+                "accel_des_rad_s2",
+                "ct_hat",
+                "switching_nm",
+                "integral_nm",
+                "saturated",
+                "reference_limited",
+            ),
+            "state",
+            "S1, desired torque and air mass, the terms of eqs (9), (20)-(23)",
+        ),
+        Topic(
+            "manifold_surface/state",
+            JOINT_STATE,
+            "signals",
+            (
+                "s2_kg",
+                "mass_des_filtered_kg",
+                "mass_des_rate_kg_s",
+                "flow_out_hat_kg_s",
+                "flow_in_des_kg_s",
+                "plate_des_rad",
+                "command_rad",
+                "max_hat_kg_s",
+                "saturated",
+                "enabled",
+            ),
+            "state",
+            "S2, desired throttle flow, the terms of eqs (15)-(18)",
+        ),
+        Topic(
+            "adaptation/estimates",
+            JOINT_STATE,
+            "signals",
+            ("ct_hat", "max_hat_kg_s", "mean_flow_in_des_kg_s"),
+            "state",
+            "C_t and MAX estimates after sample k, used from sample k+1",
+        ),
+        Topic(
+            "pi_controller/state",
+            JOINT_STATE,
+            "signals",
+            (
+                "error_rad_s",
+                "feedforward_rad",
+                "plate_des_rad",
+                "command_rad",
+                "speed_des_rad_s",
+                "accel_des_rad_s2",
+                "enabled",
+            ),
+            "state",
+            "the PI baseline's terms",
+        ),
+        Topic(
+            "throttle/command",
+            JOINT_STATE,
+            "joint_position",
+            ("plate_rad",),
+            "command",
+            "throttle plate angle after the stepper [rad]",
+            joint=THROTTLE_PLATE,
+        ),
+        Topic(
+            "/clock",
+            CLOCK_MSG,
+            "clock",
+            (),
+            "clock",
+            "sample time; remap it per vehicle",
+            rate="one per sample, lock-step only",
+            relative=False,
+        ),
+        Topic(
+            "/diagnostics",
+            DIAGNOSTIC_ARRAY,
+            "diagnostics",
+            (),
+            "diagnostics",
+            "one status per node: health, loop period, jitter, compute time, latency, late and "
+            "refused messages",
+            rate="1 Hz",
+            relative=False,
+        ),
+    )
+}
 
 
 @dataclass(frozen=True)
@@ -167,55 +311,145 @@ class NodeSpec:
 
 
 _NODES = "throttle_nodes"
-NODES = {n.name: n for n in (
-    NodeSpec("engine_plant", _NODES, "throttle_nodes.engine_plant", "EnginePlantNode", "plant",
-             schemas.ENGINE_PLANT, inputs=(Input("throttle/command", "event"),),
-             outputs=("engine/speed", "engine/throttle_position", "engine/manifold_pressure",
-                      "engine/manifold_temperature", "engine/throttle_air_flow",
-                      "engine/ground_truth", "/clock"),
-             core="throttle_core.processors:EnginePlantCore", managed=True,
-             description="engine/dynamometer simulator and throttle driver; the clock source"),
-    NodeSpec("sensor_filters", _NODES, "throttle_nodes.sensor_filters", "SensorFiltersNode",
-             "sensing", schemas.SENSOR_FILTERS,
-             inputs=(Input("engine/speed"), Input("engine/manifold_pressure"),
-                     Input("engine/manifold_temperature")),
-             outputs=("sensor_filters/state",), core="throttle_core.processors:SensorFiltersCore",
-             description="speed filter, air mass from the gas law, plausibility of the sensors"),
-    NodeSpec("speed_reference", _NODES, "throttle_nodes.speed_reference", "SpeedReferenceNode",
-             "reference", schemas.SPEED_REFERENCE, inputs=(Input("engine/speed", "trigger"),),
-             outputs=("speed_reference",), core="throttle_core.processors:SpeedReferenceCore",
-             description="the scenario's desired speed with its preview (or a planner instead)"),
-    NodeSpec("speed_surface", _NODES, "throttle_nodes.speed_surface", "SpeedSurfaceNode",
-             "controller", schemas.SPEED_SURFACE,
-             inputs=(Input("sensor_filters/state"), Input("speed_reference"),
-                     Input("adaptation/estimates", "lagged")),
-             outputs=("speed_surface/state",), core="throttle_core.processors:SpeedSurfaceCore",
-             controller="sliding", description="S1, time advance, reference guard, m_a_des"),
-    NodeSpec("manifold_surface", _NODES, "throttle_nodes.manifold_surface",
-             "ManifoldSurfaceNode", "controller", schemas.MANIFOLD_SURFACE,
-             inputs=(Input("sensor_filters/state"), Input("speed_surface/state"),
-                     Input("engine/throttle_position"), Input("adaptation/estimates", "lagged")),
-             outputs=("throttle/command", "manifold_surface/state"),
-             core="throttle_core.processors:ManifoldSurfaceCore", managed=True,
-             controller="sliding", description="S2, TC inversion, stepper actuator"),
-    NodeSpec("adaptation", _NODES, "throttle_nodes.adaptation", "AdaptationNode", "controller",
-             schemas.ADAPTATION,
-             inputs=(Input("speed_surface/state"), Input("manifold_surface/state")),
-             outputs=("adaptation/estimates",), core="throttle_core.processors:AdaptationCore",
-             controller="sliding", description="C_t and MAX estimates (original or modified laws)"),
-    NodeSpec("pi_controller", _NODES, "throttle_nodes.pi_controller", "PIControllerNode",
-             "controller", schemas.PI_CONTROLLER,
-             inputs=(Input("sensor_filters/state"), Input("speed_reference"),
-                     Input("engine/throttle_position")),
-             outputs=("throttle/command", "pi_controller/state"),
-             core="throttle_core.processors:PIControllerCore", managed=True, controller="pi",
-             description="the PI baseline with feedforward and anti-windup, stepper actuator"),
-    NodeSpec("recorder", "throttle_bags", "throttle_bags.recorder", "RecorderNode", "recorder",
-             schemas.RECORDER, description="every topic of the graph into a rosbag2 bag"),
-    NodeSpec("lifecycle_manager", _NODES, "throttle_nodes.lifecycle_manager",
-             "LifecycleManagerNode", "manager", schemas.LIFECYCLE_MANAGER,
-             description="configures and activates the managed nodes, in order"),
-)}
+NODES = {
+    n.name: n
+    for n in (
+        NodeSpec(
+            "engine_plant",
+            _NODES,
+            "throttle_nodes.engine_plant",
+            "EnginePlantNode",
+            "plant",
+            schemas.ENGINE_PLANT,
+            inputs=(Input("throttle/command", "event"),),
+            outputs=(
+                "engine/speed",
+                "engine/throttle_position",
+                "engine/manifold_pressure",
+                "engine/manifold_temperature",
+                "engine/throttle_air_flow",
+                "engine/ground_truth",
+                "/clock",
+            ),
+            core="throttle_core.processors:EnginePlantCore",
+            managed=True,
+            description="engine/dynamometer simulator and throttle driver; the clock source",
+        ),
+        NodeSpec(
+            "sensor_filters",
+            _NODES,
+            "throttle_nodes.sensor_filters",
+            "SensorFiltersNode",
+            "sensing",
+            schemas.SENSOR_FILTERS,
+            inputs=(
+                Input("engine/speed"),
+                Input("engine/manifold_pressure"),
+                Input("engine/manifold_temperature"),
+            ),
+            outputs=("sensor_filters/state",),
+            core="throttle_core.processors:SensorFiltersCore",
+            description="speed filter, air mass from the gas law, plausibility of the sensors",
+        ),
+        NodeSpec(
+            "speed_reference",
+            _NODES,
+            "throttle_nodes.speed_reference",
+            "SpeedReferenceNode",
+            "reference",
+            schemas.SPEED_REFERENCE,
+            inputs=(Input("engine/speed", "trigger"),),
+            outputs=("speed_reference",),
+            core="throttle_core.processors:SpeedReferenceCore",
+            description="the scenario's desired speed with its preview (or a planner instead)",
+        ),
+        NodeSpec(
+            "speed_surface",
+            _NODES,
+            "throttle_nodes.speed_surface",
+            "SpeedSurfaceNode",
+            "controller",
+            schemas.SPEED_SURFACE,
+            inputs=(
+                Input("sensor_filters/state"),
+                Input("speed_reference"),
+                Input("adaptation/estimates", "lagged"),
+            ),
+            outputs=("speed_surface/state",),
+            core="throttle_core.processors:SpeedSurfaceCore",
+            controller="sliding",
+            description="S1, time advance, reference guard, m_a_des",
+        ),
+        NodeSpec(
+            "manifold_surface",
+            _NODES,
+            "throttle_nodes.manifold_surface",
+            "ManifoldSurfaceNode",
+            "controller",
+            schemas.MANIFOLD_SURFACE,
+            inputs=(
+                Input("sensor_filters/state"),
+                Input("speed_surface/state"),
+                Input("engine/throttle_position"),
+                Input("adaptation/estimates", "lagged"),
+            ),
+            outputs=("throttle/command", "manifold_surface/state"),
+            core="throttle_core.processors:ManifoldSurfaceCore",
+            managed=True,
+            controller="sliding",
+            description="S2, TC inversion, stepper actuator",
+        ),
+        NodeSpec(
+            "adaptation",
+            _NODES,
+            "throttle_nodes.adaptation",
+            "AdaptationNode",
+            "controller",
+            schemas.ADAPTATION,
+            inputs=(Input("speed_surface/state"), Input("manifold_surface/state")),
+            outputs=("adaptation/estimates",),
+            core="throttle_core.processors:AdaptationCore",
+            controller="sliding",
+            description="C_t and MAX estimates (original or modified laws)",
+        ),
+        NodeSpec(
+            "pi_controller",
+            _NODES,
+            "throttle_nodes.pi_controller",
+            "PIControllerNode",
+            "controller",
+            schemas.PI_CONTROLLER,
+            inputs=(
+                Input("sensor_filters/state"),
+                Input("speed_reference"),
+                Input("engine/throttle_position"),
+            ),
+            outputs=("throttle/command", "pi_controller/state"),
+            core="throttle_core.processors:PIControllerCore",
+            managed=True,
+            controller="pi",
+            description="the PI baseline with feedforward and anti-windup, stepper actuator",
+        ),
+        NodeSpec(
+            "recorder",
+            "throttle_bags",
+            "throttle_bags.recorder",
+            "RecorderNode",
+            "recorder",
+            schemas.RECORDER,
+            description="every topic of the graph into a rosbag2 bag",
+        ),
+        NodeSpec(
+            "lifecycle_manager",
+            _NODES,
+            "throttle_nodes.lifecycle_manager",
+            "LifecycleManagerNode",
+            "manager",
+            schemas.LIFECYCLE_MANAGER,
+            description="configures and activates the managed nodes, in order",
+        ),
+    )
+}
 
 #: Scenario sections that are no node's: read by the runner and the analysis.
 SECTIONS = {"analysis": schemas.ANALYSIS}
@@ -261,7 +495,9 @@ def publishers(topic: str, names=None) -> list[str]:
 
 def subscribers(topic: str, names=None) -> list[str]:
     """Nodes (among ``names``) subscribing to ``topic`` (the recorder: every graph topic)."""
-    out = [n for n, s in NODES.items() if topic in s.input_topics() and (names is None or n in names)]
+    out = [
+        n for n, s in NODES.items() if topic in s.input_topics() and (names is None or n in names)
+    ]
     if names is None or "recorder" in names:
         out.append("recorder")
     return out
@@ -278,8 +514,9 @@ def run_order(names) -> list[str]:
     produced = {t for n in names if NODES[n].role == "plant" for t in NODES[n].outputs}
     while pending:
         for name in pending:
-            needs = [t for t in NODES[name].input_topics() if t not in
-                     NODES[name].input_topics("lagged")]
+            needs = [
+                t for t in NODES[name].input_topics() if t not in NODES[name].input_topics("lagged")
+            ]
             if all(t in produced for t in needs):
                 done.append(name)
                 produced.update(NODES[name].outputs)

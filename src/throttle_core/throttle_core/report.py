@@ -1,4 +1,5 @@
 """Plain-text tables of run metrics (the error table ``make run`` prints)."""
+
 from __future__ import annotations
 
 import math
@@ -19,7 +20,9 @@ def table(rows: list[dict], columns: list[tuple[str, str]]) -> str:
     cells = [[heading for _, heading in columns]]
     cells += [[_fmt(row.get(key, "")) for key, _ in columns] for row in rows]
     widths = [max(len(r[i]) for r in cells) for i in range(len(columns))]
-    lines = ["  ".join(c.rjust(w) if i else c.ljust(w) for i, (c, w) in enumerate(zip(r, widths)))
-             for r in cells]
+    lines = [
+        "  ".join(c.rjust(w) if i else c.ljust(w) for i, (c, w) in enumerate(zip(r, widths)))
+        for r in cells
+    ]
     lines.insert(1, "  ".join("-" * w for w in widths))
     return "\n".join(lines)

@@ -6,6 +6,7 @@ manifold air mass from the measured pressure and temperature through the ideal
 gas law (footnote 1).  It calls 20 rpm "the noise level of the speed sensor";
 reading that as a +/-3 sigma band gives the default speed noise sigma of 7 rpm.
 """
+
 from __future__ import annotations
 
 import math
@@ -16,8 +17,12 @@ from . import ops
 from .schemas import FAULT_KINDS
 
 #: Physical range of each measurement; outside it a sample is invalid (SI units).
-LIMITS = {"speed_rad_s": (0.0, 1500.0), "pressure_pa": (0.0, 2.0e5),
-          "temperature_k": (200.0, 400.0), "plate_rad": (-0.1, 1.7)}
+LIMITS = {
+    "speed_rad_s": (0.0, 1500.0),
+    "pressure_pa": (0.0, 2.0e5),
+    "temperature_k": (200.0, 400.0),
+    "plate_rad": (-0.1, 1.7),
+}
 
 
 def filter_coefficient(time_constant, sample_period):
@@ -89,8 +94,9 @@ class SensorNoise:
         seeds = [int(seeds)] if self.scalar else [int(s) for s in seeds]
         self.n = len(seeds)
         self.channels = tuple(sorted(sigmas))
-        self.sigmas = {c: np.broadcast_to(np.asarray(sigmas[c], dtype=float), (self.n,))
-                       for c in self.channels}
+        self.sigmas = {
+            c: np.broadcast_to(np.asarray(sigmas[c], dtype=float), (self.n,)) for c in self.channels
+        }
         self._rngs = [np.random.default_rng(s) for s in seeds]
         self._block = None
         self._rows = None
@@ -150,8 +156,6 @@ def valid_mask(values: dict, xp):
         lo, hi = LIMITS[name]
         ok = ok & xp.isfinite(value) & (value >= lo) & (value <= hi)
     return ok
-
-
 
 
 class FaultInjector:

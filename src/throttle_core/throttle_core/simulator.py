@@ -19,6 +19,7 @@ The result is a :class:`Run`: ``run[topic][signal]`` arrays of shape ``(K,)``
 (one engine) or ``(K, n)``, named as the topics are, the same structure the
 bag reader gives (:func:`throttle_bags.reader.aligned`).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -58,8 +59,9 @@ class Run(dict):
 
     def draw(self, i: int) -> "Run":
         """Draw ``i`` of a batch as a one-engine run."""
-        topics = {t: {s: v[:, i] if v.ndim == 2 else v for s, v in sig.items()}
-                  for t, sig in self.items()}
+        topics = {
+            t: {s: v[:, i] if v.ndim == 2 else v for s, v in sig.items()} for t, sig in self.items()
+        }
         return Run(self.t, topics, self.scenario)
 
 
@@ -75,9 +77,17 @@ def _wanted(record):
     return out
 
 
-def simulate(scenario: Scenario, *, controller: str | None = None, n: int | None = None,
-             truth: dict | None = None, seeds=None, duration: float | None = None,
-             record=None, configure=None) -> Run:
+def simulate(
+    scenario: Scenario,
+    *,
+    controller: str | None = None,
+    n: int | None = None,
+    truth: dict | None = None,
+    seeds=None,
+    duration: float | None = None,
+    record=None,
+    configure=None,
+) -> Run:
     """Run the closed loop offline.
 
     Parameters
@@ -104,8 +114,12 @@ def simulate(scenario: Scenario, *, controller: str | None = None, n: int | None
     order = registry.run_order(names)
     maps = load_maps(p["engine_plant"])
     plant = EnginePlantCore(p["engine_plant"], n, maps, truth=truth, seeds=seeds)
-    cores = {name: core_class(name)(p[name], n, maps if p[name].get("maps_file") ==
-                                    p["engine_plant"]["maps_file"] else None) for name in order}
+    cores = {
+        name: core_class(name)(
+            p[name], n, maps if p[name].get("maps_file") == p["engine_plant"]["maps_file"] else None
+        )
+        for name in order
+    }
     for core in cores.values():
         if hasattr(core, "activate"):
             core.activate()
@@ -130,8 +144,9 @@ def simulate(scenario: Scenario, *, controller: str | None = None, n: int | None
                 continue
             keep = rows.setdefault(topic, {})
             for signal, value in values.items():
-                if signal.startswith("preview_") or (wanted and wanted[topic]
-                                                     and signal not in wanted[topic]):
+                if signal.startswith("preview_") or (
+                    wanted and wanted[topic] and signal not in wanted[topic]
+                ):
                     continue
                 keep.setdefault(signal, []).append(value)
         lagged = {t: outs[t] for t in ("adaptation/estimates",) if t in outs}
@@ -152,4 +167,3 @@ def _stack(values: list, n, steps) -> np.ndarray:
     for k, v in enumerate(values):
         out[k] = v
     return out
-

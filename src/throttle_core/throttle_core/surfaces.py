@@ -22,6 +22,7 @@ parameter that is zero (off, the paper's law) by default:
 Both surfaces run on either backend of :mod:`throttle_core.ops`.  Their
 result dicts are named as the signals of their state topics.
 """
+
 from __future__ import annotations
 
 from . import ops
@@ -81,10 +82,25 @@ class SpeedSurface:
     n : None (one engine, floats) or number of draws
     """
 
-    def __init__(self, maps: EngineMaps, *, lambda1=10.0, inertia=0.35, load_torque=67.7,
-                 sample_period=0.012, advance="preview", fuel_delay=0.01, delay_cycles=1.0,
-                 extra_advance=0.018, filter_time_constant=0.02, filter_reference=True,
-                 switching_gain=0.0, boundary_layer=2.0, integral_gain=0.0, n=None):
+    def __init__(
+        self,
+        maps: EngineMaps,
+        *,
+        lambda1=10.0,
+        inertia=0.35,
+        load_torque=67.7,
+        sample_period=0.012,
+        advance="preview",
+        fuel_delay=0.01,
+        delay_cycles=1.0,
+        extra_advance=0.018,
+        filter_time_constant=0.02,
+        filter_reference=True,
+        switching_gain=0.0,
+        boundary_layer=2.0,
+        integral_gain=0.0,
+        n=None,
+    ):
         if advance not in ADVANCE_MODES:
             raise ValueError(f"advance must be one of {ADVANCE_MODES}, got {advance!r}")
         self.xp = ops.backend(n)
@@ -92,14 +108,34 @@ class SpeedSurface:
         self._ref_filter = FirstOrderFilter(filter_time_constant, sample_period)
         self.sample_period = float(sample_period)
         self.filter_reference = bool(filter_reference)
-        self.configure(lambda1=lambda1, inertia=inertia, load_torque=load_torque, advance=advance,
-                       fuel_delay=fuel_delay, delay_cycles=delay_cycles,
-                       extra_advance=extra_advance, switching_gain=switching_gain,
-                       boundary_layer=boundary_layer, integral_gain=integral_gain)
+        self.configure(
+            lambda1=lambda1,
+            inertia=inertia,
+            load_torque=load_torque,
+            advance=advance,
+            fuel_delay=fuel_delay,
+            delay_cycles=delay_cycles,
+            extra_advance=extra_advance,
+            switching_gain=switching_gain,
+            boundary_layer=boundary_layer,
+            integral_gain=integral_gain,
+        )
         self.reset()
 
-    def configure(self, *, lambda1, inertia, load_torque, advance, fuel_delay, delay_cycles,
-                  extra_advance, switching_gain, boundary_layer, integral_gain):
+    def configure(
+        self,
+        *,
+        lambda1,
+        inertia,
+        load_torque,
+        advance,
+        fuel_delay,
+        delay_cycles,
+        extra_advance,
+        switching_gain,
+        boundary_layer,
+        integral_gain,
+    ):
         """Set the gains and the model (live); the filter, history and integral carry on."""
         if advance not in ADVANCE_MODES:
             raise ValueError(f"advance must be one of {ADVANCE_MODES}, got {advance!r}")
@@ -163,20 +199,31 @@ class SpeedSurface:
             accel = extrapolate_acceleration(self._accel_history, t_adv / self.sample_period)
         switching = 0.0 * s1
         if self.switching_gain > 0.0:
-            switching = -self.inertia * self.switching_gain * xp.clip(s1 / self.boundary_layer,
-                                                                      -1.0, 1.0)
+            switching = (
+                -self.inertia * self.switching_gain * xp.clip(s1 / self.boundary_layer, -1.0, 1.0)
+            )
         integral = -self.inertia * self.integral_gain * self.integral
-        torque_des = (self.inertia * (accel - self.lambda1 * s1) + switching + integral
-                      + self.load_torque)
+        torque_des = (
+            self.inertia * (accel - self.lambda1 * s1) + switching + integral + self.load_torque
+        )
         mass_des = self.m.mass_for_torque(speed, torque_des / ct_hat)
         saturated = (mass_des <= self.m.mass_min) | (mass_des >= self.m.mass_max)
         if self.integral_gain > 0.0:
             # anti-windup: integrate only while the torque demand is within the map
-            self.integral = xp.where(saturated, self.integral,
-                                     self.integral + self.sample_period * s1)
-        return {"s1_rad_s": s1, "accel_used_rad_s2": accel, "torque_des_nm": torque_des,
-                "mass_des_kg": mass_des, "advance_s": t_adv, "speed_ref_used_rad_s": ref,
-                "switching_nm": switching, "integral_nm": integral, "saturated": saturated}
+            self.integral = xp.where(
+                saturated, self.integral, self.integral + self.sample_period * s1
+            )
+        return {
+            "s1_rad_s": s1,
+            "accel_used_rad_s2": accel,
+            "torque_des_nm": torque_des,
+            "mass_des_kg": mass_des,
+            "advance_s": t_adv,
+            "speed_ref_used_rad_s": ref,
+            "switching_nm": switching,
+            "integral_nm": integral,
+            "saturated": saturated,
+        }
 
 
 class ManifoldMassSurface:
@@ -192,8 +239,17 @@ class ManifoldMassSurface:
     ``PRI`` floored at ``pri_floor`` (it vanishes as ``Pm -> Pa``).
     """
 
-    def __init__(self, maps: EngineMaps, *, lambda2=80.0, filter_time_constant=0.02,
-                 sample_period=0.012, form="modified", pri_floor=0.05, n=None):
+    def __init__(
+        self,
+        maps: EngineMaps,
+        *,
+        lambda2=80.0,
+        filter_time_constant=0.02,
+        sample_period=0.012,
+        form="modified",
+        pri_floor=0.05,
+        n=None,
+    ):
         self.xp = ops.backend(n)
         self.m = maps.on(self.xp)
         self._filter = FirstOrderFilter(filter_time_constant, sample_period)
@@ -238,6 +294,12 @@ class ManifoldMassSurface:
         pri = xp.maximum(self.m.pri(pressure / self.m.ambient_pressure), self.pri_floor)
         tc_raw = flow_in_des / (max_hat * pri)
         tc = xp.clip(tc_raw, 0.0, 1.0)
-        return {"s2_kg": s2, "mass_des_filtered_kg": mass_f, "mass_des_rate_kg_s": rate,
-                "flow_out_hat_kg_s": flow_out, "flow_in_des_kg_s": flow_in_des,
-                "plate_des_rad": self.m.tc_inverse(tc), "saturated": (tc_raw <= 0.0) | (tc_raw >= 1.0)}
+        return {
+            "s2_kg": s2,
+            "mass_des_filtered_kg": mass_f,
+            "mass_des_rate_kg_s": rate,
+            "flow_out_hat_kg_s": flow_out,
+            "flow_in_des_kg_s": flow_in_des,
+            "plate_des_rad": self.m.tc_inverse(tc),
+            "saturated": (tc_raw <= 0.0) | (tc_raw >= 1.0),
+        }

@@ -11,13 +11,13 @@ integer nanoseconds.
   hands over a sample when it is complete; it holds a bounded number of
   incomplete samples.
 * :class:`LaggedInput` is an input used one sample late (the estimates).
-* :class:`Watchdog` says when the newest accepted sample is too old, and does
-  not blame its inputs for its own lateness: a check that runs late (the node
-  itself was stalled, its queue unread) defers its verdict to the next check,
-  once.
+* :class:`Watchdog` says when the newest accepted sample is too old, judged
+  at the time the check was due: a node that was stalled itself (its queue
+  unread) does not blame its inputs.
 * :class:`LoopStats` measures period, jitter, compute time and latency.
 * :class:`Health` changes level only on a change of state, with hysteresis.
 """
+
 from __future__ import annotations
 
 import math
@@ -46,8 +46,23 @@ class StampGate:
         self.newest: int | None = None
         self.refused = {"future": 0, "stale": 0}
 
-    def check(self, stamp_ns: int, now_ns: int) -> str | None:
-        """None if accepted, else why not ('future' or 'stale'; counted)."""
+    def check(self, stamp_ns: int, now_ns) -> str | None:
+        """None if accepted, else why not ('future' or 'stale'; counted).
+
+        ``now_ns`` is the receiver's clock [ns], or a callable giving it (read
+        only when needed: in lock-step a stamp within a period of the newest
+        sample is decided without it).
+        """
+        if (
+            self.follow_samples
+            and self.newest is not None
+            and stamp_ns <= self.newest + self.future_ns
+            and self.max_age_ns is None
+        ):
+            self.newest = max(self.newest, stamp_ns)
+            return None
+        if callable(now_ns):
+            now_ns = now_ns()
         horizon = now_ns
         if self.follow_samples and self.newest is not None and self.newest > horizon:
             horizon = self.newest
@@ -173,17 +188,20 @@ class LaggedSampler:
 
 
 class Watchdog:
-    """Is the newest sample too old?  Judged only by a check that is itself on time.
+    """Is the newest sample too old?  Judged at the time the check was due, not when it ran.
 
     ``feed(stamp_ns)`` records an accepted sample; ``check(now_ns, lateness_ns)``
     is called periodically with the check's own lateness (how much later than
-    scheduled it runs).  The input is stale when the newest sample is older
-    than ``timeout_ns``; but a check that runs more than ``late_ns`` behind
-    schedule (its node was stalled, and the samples that arrived meanwhile are
-    still in its queue) defers the verdict, up to an age of twice the timeout.
+    scheduled it runs).  A check that runs late ran late because its node was
+    not running: the samples that arrived meanwhile are still in the node's
+    queue, behind the check.  So the input's age is taken at the due time,
+    ``now - lateness``: a node that was stalled itself does not blame its
+    inputs (the throttle driver's own timeout covers a stalled actuator), while
+    an input that really stopped is caught by the first on-time check after
+    the timeout.
     """
 
-    def __init__(self, timeout_ns: int, late_ns: int):
+    def __init__(self, timeout_ns: int, late_ns: int = 0):
         self.timeout_ns = int(timeout_ns)
         self.late_ns = int(late_ns)
         self.newest: int | None = None
@@ -199,24 +217,35 @@ class Watchdog:
         return None if self.newest is None else now_ns - self.newest
 
     def check(self, now_ns: int, lateness_ns: int = 0) -> bool:
-        """True when the input is stale."""
+        """True when the input was stale at the time this check was due."""
         age = self.age_ns(now_ns)
         if age is None or age <= self.timeout_ns:
             return False
-        if lateness_ns > self.late_ns and age <= 2 * self.timeout_ns:
+        if age - max(lateness_ns, 0) <= self.timeout_ns:
             self.deferred += 1
             return False
         return True
 
 
 class LoopStats:
-    """Period, jitter, compute time and latency of a node's per-sample work (monotonic clock)."""
+    """Period, jitter, compute time and latency of a node's per-sample work (monotonic clock).
+
+    Period, jitter and compute time over the last ``window`` samples; latency
+    over the whole run, in a histogram of 0.1 ms bins up to 1 s, so a
+    ten-minute run's p99 and maximum are exact to 0.1 ms without keeping every
+    sample.
+    """
+
+    BIN_S = 1e-4
+    BINS = 10_000
 
     def __init__(self, period_s: float, window: int = 2000):
         self.period_s = period_s
         self.arrivals = deque(maxlen=window)
         self.compute = deque(maxlen=window)
-        self.latency = deque(maxlen=window)
+        self.histogram = [0] * (self.BINS + 1)
+        self.latency_count = 0
+        self.latency_max = 0.0
         self.samples = 0
         self.late = 0
 
@@ -229,9 +258,23 @@ class LoopStats:
         """The sample's work ended; ``latency`` [s] from the sample's time, if known."""
         self.compute.append(time.monotonic() - started)
         if latency is not None:
-            self.latency.append(latency)
+            self.latency_count += 1
+            self.latency_max = max(self.latency_max, latency)
+            self.histogram[min(int(latency / self.BIN_S), self.BINS)] += 1
             if latency > self.period_s:
                 self.late += 1
+
+    def latency_percentile(self, q: float) -> float:
+        """The ``q``-th percentile of the run's latencies [s] (bin upper edge)."""
+        if not self.latency_count:
+            return math.nan
+        need = q / 100.0 * self.latency_count
+        total = 0
+        for i, n in enumerate(self.histogram):
+            total += n
+            if total >= need:
+                return (i + 1) * self.BIN_S
+        return self.latency_max
 
     def values(self) -> dict:
         """The figures for diagnostics (ms)."""
@@ -240,15 +283,16 @@ class LoopStats:
             periods = np.diff(np.asarray(self.arrivals))
             out["period_mean_ms"] = float(np.mean(periods) * 1e3)
             out["period_jitter_ms"] = float(np.std(periods) * 1e3)
+            out["period_max_ms"] = float(np.max(periods) * 1e3)
         if self.compute:
             c = np.asarray(self.compute)
             out["compute_median_ms"] = float(np.median(c) * 1e3)
             out["compute_max_ms"] = float(np.max(c) * 1e3)
-        if self.latency:
-            lat = np.asarray(self.latency)
-            out["latency_median_ms"] = float(np.median(lat) * 1e3)
-            out["latency_p99_ms"] = float(np.percentile(lat, 99) * 1e3)
-            out["latency_max_ms"] = float(np.max(lat) * 1e3)
+        if self.latency_count:
+            out["latency_median_ms"] = self.latency_percentile(50) * 1e3
+            out["latency_p99_ms"] = self.latency_percentile(99) * 1e3
+            out["latency_max_ms"] = self.latency_max * 1e3
+            out["latency_count"] = self.latency_count
         return out
 
 

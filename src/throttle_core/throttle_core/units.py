@@ -1,4 +1,5 @@
 """Unit conversions at the edges (scenario files, plots, logs); SI everywhere else."""
+
 import math
 
 RPM_PER_RAD_S = 60.0 / (2.0 * math.pi)

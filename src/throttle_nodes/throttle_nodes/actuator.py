@@ -22,6 +22,7 @@ trip on its own lateness (:class:`throttle_core.timing.Watchdog`).  While an
 input is stale it publishes the safe command every period, stamped now.
 Lost adaptation estimates are a WARN: the surfaces go on with the last ones.
 """
+
 from __future__ import annotations
 
 import time
@@ -50,8 +51,8 @@ class ActuatorNode(CoreNode, LifecycleNode):
         self._last_check: float | None = None
         self._last_safe_ns = 0
         self._condition: tuple | None = None
-        self._collector = realtime.IdleCollector()
-        self.create_timer(self.period_s / 4, self._watchdog_callback, clock=self._wall)
+        if not self.lockstep:  # lock-step: the plant's own timeout covers a silent graph
+            self.create_timer(self.period_s / 4, self._watchdog_callback, clock=self._wall)
         self.guard_publishers(itf.COMMAND, self._second_commander)
 
     # ---------------------------------------------------------- lifecycle
@@ -102,8 +103,10 @@ class ActuatorNode(CoreNode, LifecycleNode):
         if self.core is not None:
             self.core.trip(reason)
         self.lifecycle_state = "unconfigured"
-        self.get_logger().error(f"tripped, plate to the safe angle: {reason} (way back: "
-                                "lifecycle configure, then activate)")
+        self.get_logger().error(
+            f"tripped, plate to the safe angle: {reason} (way back: "
+            "lifecycle configure, then activate)"
+        )
         return TransitionCallbackReturn.SUCCESS
 
     @transition
@@ -147,8 +150,7 @@ class ActuatorNode(CoreNode, LifecycleNode):
     def publish_outputs(self, stamp, outputs):
         """Publish, then let the GC run while the next sample is far (never mid-sample)."""
         super().publish_outputs(stamp, outputs)
-        if self.realtime_report.get("gc"):
-            self._collector()
+        realtime.IDLE()
 
     def _second_commander(self, count):
         if self.core is not None:
@@ -164,8 +166,11 @@ class ActuatorNode(CoreNode, LifecycleNode):
     # ---------------------------------------------------------- watchdog
     def _watchdog_callback(self):
         now_wall = time.monotonic()
-        lateness = 0 if self._last_check is None else \
-            int((now_wall - self._last_check - self.period_s / 4) * 1e9)
+        lateness = (
+            0
+            if self._last_check is None
+            else int((now_wall - self._last_check - self.period_s / 4) * 1e9)
+        )
         self._last_check = now_wall
         if self.lockstep or self.core is None:
             return
@@ -176,9 +181,7 @@ class ActuatorNode(CoreNode, LifecycleNode):
                 self.trip(f"stale input: newest sample {age:.1f} periods old")
             if now - self._last_safe_ns >= self.period_ns:
                 self._last_safe_ns = now
-                command = self.core.safe_command()
-                self._publishers_by_topic[itf.COMMAND].publish(
-                    self._codecs[itf.COMMAND].encode(now, {"plate_rad": command}))
+                self.publish_outputs(now, self.core.safe_outputs())
         self._condition = None
         for topic, lagged in self.sampler.inputs.items():
             if lagged.stamp is not None and now - lagged.stamp > self.watchdog.timeout_ns:

@@ -13,6 +13,7 @@ Laws: ``ct.law`` / ``max.law`` = off, original (eqs 32, 38) or modified
 throttle saturates or the actuator is not tracking; estimates are projected
 onto ``[min_ratio, max_ratio] x nominal``.
 """
+
 from __future__ import annotations
 
 from .base import ThrottleNode

@@ -26,6 +26,7 @@
 the inputs of each sample by stamp, calls the core and publishes its outputs.
 The node classes are thin subclasses of it.
 """
+
 from __future__ import annotations
 
 import functools
@@ -35,41 +36,71 @@ import time
 import traceback
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
-                                ParameterType, SetParametersResult)
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    IntegerRange,
+    ParameterDescriptor,
+    ParameterType,
+    SetParametersResult,
+)
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterException
 from rclpy.lifecycle import TransitionCallbackReturn
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.parameter_service import ParameterService
-from rclpy.serialization import deserialize_message
+from rclpy.serialization import deserialize_message, serialize_message
 
 from throttle_core.config import check_param_files, load_maps, read_param_files
 from throttle_core.maps import MapError
 from throttle_core.parameters import ParameterError
 from throttle_core.processors import core_class
 from throttle_core.registry import NODES, SCHEMAS, TOPICS
-from throttle_core.timing import (ERROR, OK, STALE, WARN, LaggedSampler, LoopStats, SampleSync,
-                                  StampGate, Watchdog)
+from throttle_core.timing import (
+    ERROR,
+    OK,
+    STALE,
+    WARN,
+    LaggedSampler,
+    LoopStats,
+    SampleSync,
+    StampGate,
+    Watchdog,
+)
 
 from . import interfaces as itf
 
-LEVELS = {OK: DiagnosticStatus.OK, WARN: DiagnosticStatus.WARN, ERROR: DiagnosticStatus.ERROR,
-          STALE: DiagnosticStatus.STALE}
+LEVELS = {
+    OK: DiagnosticStatus.OK,
+    WARN: DiagnosticStatus.WARN,
+    ERROR: DiagnosticStatus.ERROR,
+    STALE: DiagnosticStatus.STALE,
+}
 #: Parameters whose change on a running node would switch its timing or safety off.
 FIXED_AT_START = ("use_sim_time",)
 #: Largest array a parameter request may carry.
 MAX_PARAMETER_ARRAY = 1024
 #: Parameter changes accepted per second (a burst of twice that), beyond which they are refused.
 PARAMETER_RATE = 10.0
-_VALID_TYPES = {ParameterType.PARAMETER_NOT_SET, ParameterType.PARAMETER_BOOL,
-                ParameterType.PARAMETER_INTEGER, ParameterType.PARAMETER_DOUBLE,
-                ParameterType.PARAMETER_STRING, ParameterType.PARAMETER_BYTE_ARRAY,
-                ParameterType.PARAMETER_BOOL_ARRAY, ParameterType.PARAMETER_INTEGER_ARRAY,
-                ParameterType.PARAMETER_DOUBLE_ARRAY, ParameterType.PARAMETER_STRING_ARRAY}
-_ARRAYS = ("byte_array_value", "bool_array_value", "integer_array_value", "double_array_value",
-           "string_array_value")
+_VALID_TYPES = {
+    ParameterType.PARAMETER_NOT_SET,
+    ParameterType.PARAMETER_BOOL,
+    ParameterType.PARAMETER_INTEGER,
+    ParameterType.PARAMETER_DOUBLE,
+    ParameterType.PARAMETER_STRING,
+    ParameterType.PARAMETER_BYTE_ARRAY,
+    ParameterType.PARAMETER_BOOL_ARRAY,
+    ParameterType.PARAMETER_INTEGER_ARRAY,
+    ParameterType.PARAMETER_DOUBLE_ARRAY,
+    ParameterType.PARAMETER_STRING_ARRAY,
+}
+_ARRAYS = (
+    "byte_array_value",
+    "bool_array_value",
+    "integer_array_value",
+    "double_array_value",
+    "string_array_value",
+)
 
 
 class ConfigurationError(RuntimeError):
@@ -88,14 +119,19 @@ def descriptor(p) -> ParameterDescriptor:
         high = sys.float_info.max if p.high is None else float(p.high)
         desc.floating_point_range = [FloatingPointRange(from_value=low, to_value=high, step=0.0)]
     if p.kind is int and (p.low is not None or p.high is not None):
-        desc.integer_range = [IntegerRange(from_value=int(p.low if p.low is not None else -2 ** 62),
-                                           to_value=int(p.high if p.high is not None else 2 ** 62),
-                                           step=1)]
+        desc.integer_range = [
+            IntegerRange(
+                from_value=int(p.low if p.low is not None else -(2**62)),
+                to_value=int(p.high if p.high is not None else 2**62),
+                step=1,
+            )
+        ]
     return desc
 
 
 def transition(method):
     """A lifecycle callback whose exception is logged with its traceback (rclpy drops it)."""
+
     @functools.wraps(method)
     def wrapper(self, state):
         try:
@@ -103,6 +139,7 @@ def transition(method):
         except Exception:  # noqa: BLE001 - reported, and the transition fails with ERROR
             self.get_logger().error(f"{method.__name__} failed:\n{traceback.format_exc()}")
             return TransitionCallbackReturn.ERROR
+
     return wrapper
 
 
@@ -159,8 +196,10 @@ class GuardedParameterService(ParameterService):
                 return SetParametersResult(successful=False, reason=reason)
         if not self.bucket.take():
             self.refused += 1
-            return SetParametersResult(successful=False, reason="too many parameter changes: at "
-                                       f"most {PARAMETER_RATE:g} a second")
+            return SetParametersResult(
+                successful=False,
+                reason=f"too many parameter changes: at most {PARAMETER_RATE:g} a second",
+            )
         node = self._get_node()
         try:
             return node.set_parameters_atomically([Parameter.from_parameter_msg(p) for p in params])
@@ -193,22 +232,25 @@ class NodeBase:
         self.period_ns = int(round(self.period_s * 1e9))
         self.stats = LoopStats(self.period_s)
         self.refused: dict = {}
+        self._warned: dict = {}
         self.finished = False
         self.exit_code = 0
         self.realtime_report: dict = {}
+        self.gc_monitor = None
         self._ready_reported = None
         self._ready_sent = 0.0
         self._first_sample = False
-        self._publisher_guards: dict = {}            # topic -> (expected publishers, reaction)
+        self._publisher_guards: dict = {}  # topic -> (expected publishers, reaction)
         self._ambiguous: set = set()
-        self._diag_pub = self.create_publisher(DiagnosticArray, itf.DIAGNOSTICS,
-                                               itf.topic_qos(itf.DIAGNOSTICS))
+        self._diag_pub = self.create_publisher(
+            DiagnosticArray, itf.DIAGNOSTICS, itf.topic_qos(itf.DIAGNOSTICS)
+        )
         self._param_service = GuardedParameterService(self)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._post_set_parameters)
         # diagnostics once a second of the node's own clock: they stop with a lock-step run
         self.create_timer(1.0, self.publish_diagnostics)
-        self.create_timer(0.05, self._startup_callback, clock=self._wall)
+        self._startup_timer = self.create_timer(0.05, self._startup_callback, clock=self._wall)
         self.create_timer(0.1, self._guard_callback, clock=self._wall)
 
     def _declare_parameters(self, param_files) -> dict:
@@ -227,15 +269,24 @@ class NodeBase:
         declared = {p.name for p in self.schema.params}
         known = {p.name for schema in SCHEMAS.values() for p in schema.params}
         for name in self._parameter_overrides:
-            if name not in declared and name not in known and name not in ("use_sim_time",) \
-                    and not name.startswith(("qos_overrides.", "start_type_description")):
+            if (
+                name not in declared
+                and name not in known
+                and name not in ("use_sim_time",)
+                and not name.startswith(("qos_overrides.", "start_type_description"))
+            ):
                 raise ConfigurationError(f"{self.get_name()}: unknown parameter '{name}'")
         try:
             if param_files:
                 check_param_files(read_param_files(*param_files), nodes=(), strict=False)
                 own = read_param_files(*param_files).get(self.NODE, {})
-                unknown = [k for k in own if k not in declared and k != "use_sim_time"
-                           and not k.startswith(("qos_overrides.", "start_type_description"))]
+                unknown = [
+                    k
+                    for k in own
+                    if k not in declared
+                    and k != "use_sim_time"
+                    and not k.startswith(("qos_overrides.", "start_type_description"))
+                ]
                 if unknown:
                     raise ParameterError(f"{self.NODE}: unknown parameter '{unknown[0]}'")
             return self.schema.validate(values)
@@ -247,9 +298,13 @@ class NodeBase:
         if getattr(self, "_started", False):
             for c in changes:
                 if c.name in FIXED_AT_START:
-                    return SetParametersResult(successful=False, reason=(
-                        f"{c.name} is fixed once the node runs: it switches its timing and "
-                        "safety checks"))
+                    return SetParametersResult(
+                        successful=False,
+                        reason=(
+                            f"{c.name} is fixed once the node runs: it switches its timing and "
+                            "safety checks"
+                        ),
+                    )
         names = {p.name for p in self.schema.params}
         own = {c.name: c.value for c in changes if c.name in names}
         if not own:
@@ -261,8 +316,7 @@ class NodeBase:
             merged = self.schema.validate(own, base=self.params)
             self.check_parameters(merged, set(own))
         except (ParameterError, ValueError) as exc:
-            self.get_logger().warning(f"refused parameter change: {exc}",
-                                      throttle_duration_sec=1.0)
+            self.get_logger().warning(f"refused parameter change: {exc}", throttle_duration_sec=1.0)
             return SetParametersResult(successful=False, reason=str(exc))
         self._pending_params = (merged, set(own))
         return SetParametersResult(successful=True)
@@ -275,8 +329,10 @@ class NodeBase:
         merged, changed = pending
         self.params = merged
         self.apply_parameters(merged, changed)
-        self.get_logger().info("parameters changed: " + ", ".join(
-            f"{k}={merged[k]}" for k in sorted(changed)), throttle_duration_sec=1.0)
+        self.get_logger().info(
+            "parameters changed: " + ", ".join(f"{k}={merged[k]}" for k in sorted(changed)),
+            throttle_duration_sec=1.0,
+        )
 
     def check_parameters(self, params: dict, changed: set):
         """Raise ValueError to refuse a change (after the schema accepted it)."""
@@ -304,24 +360,39 @@ class NodeBase:
             except Exception:  # noqa: BLE001 - undecodable bytes from a foreign publisher
                 return self.refuse(topic, "undecodable")
             if gate is not None:
-                why = gate.check(stamp, self.get_clock().now().nanoseconds)
+                why = gate.check(stamp, self._now_ns)
                 if why:
                     return self.refuse(topic, f"stamp {why}")
             callback(stamp, values)
 
         return self.create_subscription(cls, topic, on_bytes, itf.topic_qos(topic), raw=True)
 
+    def _now_ns(self) -> int:
+        return self.get_clock().now().nanoseconds
+
     def refuse(self, topic: str, why: str):
         """Count a refused message (logged at most once a second)."""
         key = f"{topic}: {why.split(':')[0]}"
         self.refused[key] = self.refused.get(key, 0) + 1
-        self.get_logger().warning(f"refused a message on {topic}: {why}", throttle_duration_sec=1.0)
+        self.warn_once_a_second(key, f"refused a message on {topic}: {why}")
+
+    def warn_once_a_second(self, key: str, text: str):
+        """A warning at most once a second per ``key``, decided before any logging work.
+
+        (rclpy's ``throttle_duration_sec`` inspects the caller's frame on every
+        call, about 1 ms, before it decides not to log: too dear under a flood.)
+        """
+        now = time.monotonic()
+        if now - self._warned.get(key, -1e9) >= 1.0:
+            self._warned[key] = now
+            self.get_logger().warning(text)
 
     def stamp_gate(self) -> StampGate:
         """The gate of one input: future stamps always, stale ones in real time."""
         future = int(self.params["stamps.future_tolerance_periods"] * self.period_ns)
-        max_age = None if self.lockstep else int(self.params["watchdog.timeout_periods"]
-                                                 * self.period_ns)
+        max_age = (
+            None if self.lockstep else int(self.params["watchdog.timeout_periods"] * self.period_ns)
+        )
         return StampGate(future, max_age, follow_samples=self.lockstep)
 
     def guard_publishers(self, topic: str, reaction, expected: int = 1):
@@ -370,6 +441,7 @@ class NodeBase:
     def first_sample(self):
         """Called on the first sample: from now on diagnostics follow the node's clock."""
         self._first_sample = True
+        self._startup_timer.cancel()
 
     # ------------------------------------------------------------ diagnostics
     def health(self):
@@ -381,6 +453,8 @@ class NodeBase:
         values = {**self.stats.values(), **(self._ready_reported or self.readiness())}
         values.update({f"refused.{k}": v for k, v in self.refused.items()})
         values.update({f"realtime.{k}": v for k, v in self.realtime_report.items()})
+        if self.gc_monitor is not None:
+            values.update(self.gc_monitor.values())
         values["lockstep"] = self.lockstep
         return values
 
@@ -388,14 +462,19 @@ class NodeBase:
         """One DiagnosticStatus of this node on /diagnostics."""
         level, message = self.health()
         if self._ambiguous:
-            level, message = ERROR, f"more than one publisher on {', '.join(sorted(self._ambiguous))}"
+            level, message = (
+                ERROR,
+                f"more than one publisher on {', '.join(sorted(self._ambiguous))}",
+            )
         status = DiagnosticStatus()
         status.level = LEVELS[level]
         status.name = f"{self.get_namespace().rstrip('/')}/{self.get_name()}"
         status.message = message
         status.hardware_id = "throttle_control"
-        status.values = [KeyValue(key=k, value=(f"{v:.4g}" if isinstance(v, float) else str(v)))
-                         for k, v in sorted(self.diagnostic_values().items())]
+        status.values = [
+            KeyValue(key=k, value=(f"{v:.4g}" if isinstance(v, float) else str(v)))
+            for k, v in sorted(self.diagnostic_values().items())
+        ]
         msg = DiagnosticArray()
         msg.header.stamp = self.get_clock().now().to_msg()
         msg.status = [status]
@@ -413,6 +492,17 @@ class NodeBase:
 
     def on_exit(self):
         """Called once before the node is destroyed (close files, log the last words)."""
+
+    def warm_up(self):
+        """Load the C type support of every message type the node sends or receives.
+
+        rclpy loads it on a type's first (de)serialisation, about 40 ms a type
+        here: done at start, not on the first sample, where it would delay the
+        sample past the watchdog.
+        """
+        for topic in (*self.spec.input_topics(), *self.spec.outputs, itf.DIAGNOSTICS):
+            cls = itf.message_class(TOPICS[topic].msg_type)
+            deserialize_message(serialize_message(cls()), cls)
 
 
 class CoreNode(NodeBase):
@@ -438,10 +528,13 @@ class CoreNode(NodeBase):
                 continue
             self._codecs[topic] = itf.codec(topic)
             self._publishers_by_topic[topic] = self.create_publisher(
-                self._codecs[topic].msg_class, topic, itf.topic_qos(topic))
-        self.watchdog = Watchdog(int(self.params["watchdog.timeout_periods"] * self.period_ns),
-                                 late_ns=self.period_ns)
+                self._codecs[topic].msg_class, topic, itf.topic_qos(topic)
+            )
+        self.watchdog = Watchdog(
+            int(self.params["watchdog.timeout_periods"] * self.period_ns), late_ns=self.period_ns
+        )
         self._setup_inputs()
+        self.warm_up()
 
     # ---------------------------------------------------------- core
     def build_core(self):
@@ -472,14 +565,19 @@ class CoreNode(NodeBase):
         sample = self.spec.input_topics("sample")
         lagged = self.spec.input_topics("lagged")
         self.sync = SampleSync(sample, self._complete, on_late=self.on_late) if sample else None
-        self.sampler = LaggedSampler(self.lockstep, {t: None for t in lagged}, self._process) \
-            if sample else None
+        self.sampler = (
+            LaggedSampler(self.lockstep, {t: None for t in lagged}, self._process)
+            if sample
+            else None
+        )
         for topic in sample:
-            self.subscribe_checked(topic, lambda s, v, t=topic: self._sample_input(t, s, v),
-                                   self.stamp_gate())
+            self.subscribe_checked(
+                topic, lambda s, v, t=topic: self._sample_input(t, s, v), self.stamp_gate()
+            )
         for topic in lagged:
-            self.subscribe_checked(topic, lambda s, v, t=topic: self._lagged_input(t, s, v),
-                                   self.stamp_gate())
+            self.subscribe_checked(
+                topic, lambda s, v, t=topic: self._lagged_input(t, s, v), self.stamp_gate()
+            )
             self.guard_publishers(topic, lambda count, t=topic: self.on_ambiguous(t, count))
         for topic in self.spec.input_topics("trigger"):
             self.subscribe_checked(topic, self._trigger, self.stamp_gate())

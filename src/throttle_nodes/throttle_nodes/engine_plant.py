@@ -30,6 +30,7 @@ ends after ``duration_s`` (0: until stopped) and the process exits.
 Parameters: the ``engine_plant`` schema (``engine`` maps or teststand, plant
 truth ``plant.*``, load ``load.*``, noise ``noise.*``, faults ``fault.*``).
 """
+
 from __future__ import annotations
 
 import time
@@ -46,13 +47,21 @@ from throttle_core.processors import EnginePlantCore
 from throttle_core.timing import ERROR, OK, STALE, WARN
 
 from . import interfaces as itf
+from . import realtime
 from .base import ConfigurationError, NodeBase, transition
 from .process import main as run_main
 
 #: Longest wait for the graph before the first sample [s].
 STARTUP_TIMEOUT_S = 60.0
-SENSORS = ("engine/speed", "engine/throttle_position", "engine/manifold_pressure",
-           "engine/manifold_temperature", "engine/throttle_air_flow")
+#: After the last sample: time for the lifecycle manager to deactivate the actuators [s].
+END_GRACE_S = 0.3
+SENSORS = (
+    "engine/speed",
+    "engine/throttle_position",
+    "engine/manifold_pressure",
+    "engine/manifold_temperature",
+    "engine/throttle_air_flow",
+)
 
 
 class EnginePlantNode(NodeBase, LifecycleNode):
@@ -77,7 +86,8 @@ class EnginePlantNode(NodeBase, LifecycleNode):
                 continue
             self._codecs[topic] = itf.codec(topic)
             self._publishers_by_topic[topic] = self.create_publisher(
-                self._codecs[topic].msg_class, topic, itf.topic_qos(topic))
+                self._codecs[topic].msg_class, topic, itf.topic_qos(topic)
+            )
         self.subscribe_checked(itf.COMMAND, self._command_callback)
         self.guard_publishers(itf.COMMAND, self._second_commander)
         self.start_nodes = [n.strip() for n in self.params["start_nodes"].split(",") if n.strip()]
@@ -93,6 +103,7 @@ class EnginePlantNode(NodeBase, LifecycleNode):
         self._sample_wall = 0.0
         self._answered = True
         self._waiting_since = time.monotonic()
+        self.warm_up()
 
     # ---------------------------------------------------------- lifecycle
     @transition
@@ -104,8 +115,11 @@ class EnginePlantNode(NodeBase, LifecycleNode):
         except (ParameterError, ValueError, MapError) as exc:
             self.get_logger().error(f"configure refused: {exc}")
             return TransitionCallbackReturn.FAILURE
-        self.samples = samples_in(self.params["duration_s"], self.period_s) \
-            if self.params["duration_s"] > 0 else None
+        self.samples = (
+            samples_in(self.params["duration_s"], self.period_s)
+            if self.params["duration_s"] > 0
+            else None
+        )
         self.lifecycle_state = "inactive"
         self._status = (OK, "configured")
         return TransitionCallbackReturn.SUCCESS
@@ -116,9 +130,12 @@ class EnginePlantNode(NodeBase, LifecycleNode):
         self.lifecycle_state = "active"
         self.core.driver.clear()
         if self.start_nodes and self._diag_sub is None and self.k == 0:
-            self._diag_sub = self.create_subscription(DiagnosticArray, itf.DIAGNOSTICS,
-                                                      self._diagnostics_callback,
-                                                      itf.topic_qos(itf.DIAGNOSTICS))
+            self._diag_sub = self.create_subscription(
+                DiagnosticArray,
+                itf.DIAGNOSTICS,
+                self._diagnostics_callback,
+                itf.topic_qos(itf.DIAGNOSTICS),
+            )
         self._waiting_since = time.monotonic()
         self._status = (WARN, "waiting for the graph")
         self._gate_timer = self.create_timer(0.02, self._gate_callback, clock=self._wall)
@@ -178,8 +195,11 @@ class EnginePlantNode(NodeBase, LifecycleNode):
                 if key in report and int(report[key]) < need:
                     missing.append(f"{name}: {topic} matched {report[key]} of {need}")
         for topic, pub in self._publishers_by_topic.items():
-            need = len(self.start_nodes) + 1 if topic == itf.CLOCK else \
-                len(registry.subscribers(topic, names))
+            need = (
+                len(self.start_nodes) + 1
+                if topic == itf.CLOCK
+                else len(registry.subscribers(topic, names))
+            )
             if pub.get_subscription_count() < need:
                 missing.append(f"{topic} matched {pub.get_subscription_count()} of {need}")
         return missing
@@ -200,15 +220,18 @@ class EnginePlantNode(NodeBase, LifecycleNode):
             self.get_logger().warning(self._status[1])
         else:
             self._status = (OK, "running")
-        self.get_logger().info(f"running: {self.samples or 'unlimited'} samples "
-                               f"({'lock-step' if self.lockstep else 'real time'})")
+        self.get_logger().info(
+            f"running: {self.samples or 'unlimited'} samples "
+            f"({'lock-step' if self.lockstep else 'real time'})"
+        )
         self.running = True
         self.core.start(self._now())
         if self.lockstep:
             self.publish_sample()
         else:
-            self._sample_timer = self.create_timer(self.period_s, self._realtime_callback,
-                                                   clock=self._wall)
+            self._sample_timer = self.create_timer(
+                self.period_s, self._realtime_callback, clock=self._wall
+            )
 
     def _now(self) -> int:
         if self.lockstep:
@@ -228,10 +251,13 @@ class EnginePlantNode(NodeBase, LifecycleNode):
         if self.lockstep:
             self._publish(itf.CLOCK, stamp, {})
         outputs, action = self.core.sample(self.k * self.period_s)
+        # out-of-order stamps: the sensors keep the stamp of their last sample (every one a
+        # duplicate) until the fault ends
         sensor_stamp = stamp
         if action == "repeat_stamp" and self._previous_stamp is not None:
             sensor_stamp = self._previous_stamp
-        self._previous_stamp = stamp
+        else:
+            self._previous_stamp = stamp
         if action != "silent":
             for topic in SENSORS:
                 self._publish(topic, sensor_stamp, outputs[topic])
@@ -243,23 +269,29 @@ class EnginePlantNode(NodeBase, LifecycleNode):
     def _command_callback(self, stamp, values):
         if self.core is None:
             return
-        now = self._sample_stamp if (self.lockstep and self._sample_stamp is not None) \
+        now = (
+            self._sample_stamp
+            if (self.lockstep and self._sample_stamp is not None)
             else self.get_clock().now().nanoseconds
+        )
         why = self.core.offer(stamp, values["plate_rad"], now)
-        if why:      # counted by the driver (diagnostics: refused.command)
-            self.get_logger().warning(f"refused a throttle command: {why}", throttle_duration_sec=1.0)
+        if why:  # counted by the driver (diagnostics: refused.command)
+            self.warn_once_a_second(f"command: {why}", f"refused a throttle command: {why}")
             return
         if stamp == self._sample_stamp and not self._answered:
             self._answered = True
             self.stats.done(self._sample_wall, time.monotonic() - self._sample_wall)
             if self.lockstep and self.running:
                 self._advance()
+            realtime.IDLE()
 
     def _advance(self):
         """Integrate one period with the driver's command; the next sample or the end."""
         if not self._answered:
             self.missed += 1
-        self.core.advance(self._sample_stamp if self.lockstep else self.get_clock().now().nanoseconds)
+        self.core.advance(
+            self._sample_stamp if self.lockstep else self.get_clock().now().nanoseconds
+        )
         driver = self.core.driver
         if driver.limp_home:
             reason = driver.latched or "no valid throttle command within the timeout"
@@ -271,22 +303,32 @@ class EnginePlantNode(NodeBase, LifecycleNode):
             self.get_logger().info(self._status[1])
         self.k += 1
         if self.samples is not None and self.k >= self.samples:
-            self.finished = True
             self.running = False
-            self.get_logger().info(f"run complete: {self.k} samples, {self.missed} without a "
-                                   "command in time")
+            self.get_logger().info(
+                f"run complete: {self.k} samples, {self.missed} without a command in time"
+            )
+            self.publish_diagnostics()  # the run's final figures
+            # announce the end (the lifecycle manager deactivates the actuators, so no
+            # watchdog trips on the silence), then end the process
+            self.trigger_deactivate()
+            self.create_timer(END_GRACE_S, self._finish, clock=self._wall)
             return
         self._waiting_since = time.monotonic()
         if self.lockstep:
             self.publish_sample()
 
+    def _finish(self):
+        self.finished = True
+
     def _lockstep_watchdog(self):
         if not (self.lockstep and self.running) or self._answered:
             return
         if time.monotonic() - self._sample_wall > self.params["lockstep_timeout_s"]:
-            self.get_logger().error(f"no throttle command for sample {self.k} within "
-                                    f"{self.params['lockstep_timeout_s']:.2f} s",
-                                    throttle_duration_sec=1.0)
+            self.get_logger().error(
+                f"no throttle command for sample {self.k} within "
+                f"{self.params['lockstep_timeout_s']:.2f} s",
+                throttle_duration_sec=1.0,
+            )
             self._advance()
 
     def _realtime_callback(self):
@@ -294,7 +336,7 @@ class EnginePlantNode(NodeBase, LifecycleNode):
             return
         if self._sample_stamp is not None:
             self._advance()
-            if self.finished:
+            if not self.running:
                 return
         self.publish_sample()
 
@@ -317,7 +359,9 @@ class EnginePlantNode(NodeBase, LifecycleNode):
         values.update(sample=self.k, missed_commands=self.missed, lifecycle=self.lifecycle_state)
         if self.core is not None:
             values["limp_home"] = self.core.driver.limp_home
-            values.update({f"refused.command: {k}": v for k, v in self.core.driver.rejected.items()})
+            values.update(
+                {f"refused.command: {k}": v for k, v in self.core.driver.rejected.items()}
+            )
         return values
 
 

@@ -15,6 +15,7 @@ without our packages.  Signals without a standard type are *named signal
 vectors*: a ``sensor_msgs/JointState`` whose ``name`` lists the signals (each
 ending in its unit) and whose ``position`` holds the values.
 """
+
 from __future__ import annotations
 
 import array
@@ -44,11 +45,15 @@ def qos_profile(kind: str, depth: int | None = None) -> QoSProfile:
     """The rclpy profile of a QoS kind of :data:`throttle_core.registry.QOS`."""
     reliability, durability, default_depth = QOS[kind]
     return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST, depth=default_depth if depth is None else depth,
-        reliability=ReliabilityPolicy.RELIABLE if reliability == "reliable"
+        history=HistoryPolicy.KEEP_LAST,
+        depth=default_depth if depth is None else depth,
+        reliability=ReliabilityPolicy.RELIABLE
+        if reliability == "reliable"
         else ReliabilityPolicy.BEST_EFFORT,
-        durability=DurabilityPolicy.TRANSIENT_LOCAL if durability == "transient_local"
-        else DurabilityPolicy.VOLATILE)
+        durability=DurabilityPolicy.TRANSIENT_LOCAL
+        if durability == "transient_local"
+        else DurabilityPolicy.VOLATILE,
+    )
 
 
 def topic_qos(topic: str) -> QoSProfile:
@@ -99,6 +104,7 @@ class SignalsCodec(Codec):
     """A named-signal vector: JointState ``name`` = signals, ``position`` = values."""
 
     def encode(self, stamp_ns, values):
+        """The message for ``values`` (see :meth:`Codec.encode`)."""
         msg = self._msg
         if msg is None:
             msg = self._msg = self.msg_class()
@@ -108,6 +114,7 @@ class SignalsCodec(Codec):
         return msg
 
     def decode(self, msg):
+        """``(stamp_ns, values)`` (see :meth:`Codec.decode`)."""
         names, position = msg.name, msg.position
         if len(names) != len(position) or len(names) > MAX_ITEMS:
             raise InvalidMessage(f"{len(names)} names and {len(position)} values")
@@ -127,6 +134,7 @@ class JointCodec(Codec):
         self.signal = self.signals[0]
 
     def encode(self, stamp_ns, values):
+        """The message for ``values`` (see :meth:`Codec.encode`)."""
         msg = self._msg
         if msg is None:
             msg = self._msg = self.msg_class()
@@ -136,6 +144,7 @@ class JointCodec(Codec):
         return msg
 
     def decode(self, msg):
+        """``(stamp_ns, values)`` (see :meth:`Codec.decode`)."""
         names, data = msg.name, getattr(msg, self.field)
         if len(names) != len(data) or len(names) > MAX_ITEMS:
             raise InvalidMessage(f"{len(names)} names and {len(data)} {self.field} values")
@@ -150,12 +159,14 @@ class PressureCodec(Codec):
     """sensor_msgs/FluidPressure [Pa]."""
 
     def encode(self, stamp_ns, values):
+        """The message for ``values`` (see :meth:`Codec.encode`)."""
         msg = self._msg = self._msg or self.msg_class()
         _set_stamp(msg.header, stamp_ns)
         msg.fluid_pressure = float(values["pressure_pa"])
         return msg
 
     def decode(self, msg):
+        """``(stamp_ns, values)`` (see :meth:`Codec.decode`)."""
         return stamp_to_ns(msg.header.stamp), {"pressure_pa": msg.fluid_pressure}
 
 
@@ -163,12 +174,14 @@ class TemperatureCodec(Codec):
     """sensor_msgs/Temperature: deg C in the message, K in the signal."""
 
     def encode(self, stamp_ns, values):
+        """The message for ``values`` (see :meth:`Codec.encode`)."""
         msg = self._msg = self._msg or self.msg_class()
         _set_stamp(msg.header, stamp_ns)
         msg.temperature = float(values["temperature_k"]) - 273.15
         return msg
 
     def decode(self, msg):
+        """``(stamp_ns, values)`` (see :meth:`Codec.decode`)."""
         return stamp_to_ns(msg.header.stamp), {"temperature_k": msg.temperature + 273.15}
 
 
@@ -181,6 +194,7 @@ class TrajectoryCodec(Codec):
     """
 
     def encode(self, stamp_ns, values):
+        """The message for ``values`` (see :meth:`Codec.encode`)."""
         offsets = values.get("preview_offsets_s") or [0.0]
         speeds = values.get("preview_speed_rad_s") or [values["speed_rad_s"]]
         accels = values.get("preview_accel_rad_s2") or [values["accel_rad_s2"]]
@@ -191,9 +205,15 @@ class TrajectoryCodec(Codec):
             point_class = message_class("trajectory_msgs/msg/JointTrajectoryPoint")
             for offset in offsets:
                 ns = int(round(offset * 1e9))
-                msg.points.append(point_class(
-                    velocities=[0.0], accelerations=[0.0],
-                    time_from_start=Duration(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)))
+                msg.points.append(
+                    point_class(
+                        velocities=[0.0],
+                        accelerations=[0.0],
+                        time_from_start=Duration(
+                            sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000
+                        ),
+                    )
+                )
         _set_stamp(msg.header, stamp_ns)
         for point, w, a in zip(msg.points, speeds, accels):
             point.velocities[0] = float(w)
@@ -201,6 +221,7 @@ class TrajectoryCodec(Codec):
         return msg
 
     def decode(self, msg):
+        """``(stamp_ns, values)`` (see :meth:`Codec.decode`)."""
         points = msg.points
         if not points or len(points) > MAX_ITEMS:
             raise InvalidMessage(f"{len(points)} trajectory points")
@@ -208,7 +229,9 @@ class TrajectoryCodec(Codec):
         for p in points:
             if len(p.velocities) != 1 or len(p.accelerations) != 1:
                 raise InvalidMessage("each point needs one velocity and one acceleration")
-            offsets.append(p.time_from_start.sec + p.time_from_start.nanosec * 1e-9)
+            offsets.append(
+                (p.time_from_start.sec * 1_000_000_000 + p.time_from_start.nanosec) * 1e-9
+            )
             speeds.append(p.velocities[0])
             accels.append(p.accelerations[0])
         if offsets[0] != 0.0 or any(b <= a for a, b in zip(offsets, offsets[1:])):
@@ -217,8 +240,9 @@ class TrajectoryCodec(Codec):
             raise InvalidMessage(f"joint_names must be ['{self.topic.joint}']")
         values = {"speed_rad_s": speeds[0], "accel_rad_s2": accels[0]}
         if len(points) > 1:
-            values.update(preview_offsets_s=offsets, preview_speed_rad_s=speeds,
-                          preview_accel_rad_s2=accels)
+            values.update(
+                preview_offsets_s=offsets, preview_speed_rad_s=speeds, preview_accel_rad_s2=accels
+            )
         return stamp_to_ns(msg.header.stamp), values
 
 
@@ -226,18 +250,26 @@ class ClockCodec(Codec):
     """rosgraph_msgs/Clock: the sample time."""
 
     def encode(self, stamp_ns, values):
+        """The message for ``values`` (see :meth:`Codec.encode`)."""
         msg = self._msg = self._msg or self.msg_class()
         msg.clock.sec = stamp_ns // 1_000_000_000
         msg.clock.nanosec = stamp_ns % 1_000_000_000
         return msg
 
     def decode(self, msg):
+        """``(stamp_ns, values)`` (see :meth:`Codec.decode`)."""
         return stamp_to_ns(msg.clock), {}
 
 
-_CODECS = {"signals": SignalsCodec, "joint_velocity": JointCodec, "joint_position": JointCodec,
-           "pressure": PressureCodec, "temperature": TemperatureCodec,
-           "trajectory": TrajectoryCodec, "clock": ClockCodec}
+_CODECS = {
+    "signals": SignalsCodec,
+    "joint_velocity": JointCodec,
+    "joint_position": JointCodec,
+    "pressure": PressureCodec,
+    "temperature": TemperatureCodec,
+    "trajectory": TrajectoryCodec,
+    "clock": ClockCodec,
+}
 
 
 def codec(topic: str) -> Codec:

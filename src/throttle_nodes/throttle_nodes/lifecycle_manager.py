@@ -11,23 +11,27 @@ then fails the run; under ``ros2 launch`` the launch ends).
 
 Parameters: ``node_names``, ``autostart``, ``transition_timeout_s``.
 """
+
 from __future__ import annotations
 
 import time
 
-from lifecycle_msgs.msg import State, Transition
+from lifecycle_msgs.msg import State, Transition, TransitionEvent
 from lifecycle_msgs.srv import ChangeState, GetState
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
+from throttle_core.registry import NODES
 from throttle_core.timing import ERROR, OK, WARN
 
 from .base import NodeBase
 from .process import main as run_main
 
 #: The transitions of bring-up, by the state a node is found in.
-_NEXT = {State.PRIMARY_STATE_UNCONFIGURED: (Transition.TRANSITION_CONFIGURE, "configure"),
-         State.PRIMARY_STATE_INACTIVE: (Transition.TRANSITION_ACTIVATE, "activate")}
+_NEXT = {
+    State.PRIMARY_STATE_UNCONFIGURED: (Transition.TRANSITION_CONFIGURE, "configure"),
+    State.PRIMARY_STATE_INACTIVE: (Transition.TRANSITION_ACTIVATE, "activate"),
+}
 
 
 class LifecycleManagerNode(NodeBase, Node):
@@ -40,10 +44,16 @@ class LifecycleManagerNode(NodeBase, Node):
         self._setup(param_files)
         self._started = True
         self.names = [n.strip() for n in self.params["node_names"].split(",") if n.strip()]
-        self._lifecycle_clients = {n: (self.create_client(GetState, f"{n}/get_state"),
-                             self.create_client(ChangeState, f"{n}/change_state"))
-                         for n in self.names}
-        self._status = (WARN, "bringing the managed nodes up") if self.names else (OK, "nothing to manage")
+        self._lifecycle_clients = {
+            n: (
+                self.create_client(GetState, f"{n}/get_state"),
+                self.create_client(ChangeState, f"{n}/change_state"),
+            )
+            for n in self.names
+        }
+        self._status = (
+            (WARN, "bringing the managed nodes up") if self.names else (OK, "nothing to manage")
+        )
         self._phase = "configure"
         self._index = 0
         self._future = None
@@ -51,6 +61,26 @@ class LifecycleManagerNode(NodeBase, Node):
         self.done = not (self.params["autostart"] and self.names)
         if not self.done:
             self.create_timer(0.05, self._bring_up, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        for name in self.names:
+            if NODES[name].role == "plant":
+                self.create_subscription(
+                    TransitionEvent, f"{name}/transition_event", self._plant_transition, 10
+                )
+
+    def _plant_transition(self, event: TransitionEvent):
+        """The plant stopped sampling (end of a run, or deactivated): deactivate the actuators."""
+        if event.goal_state.id != State.PRIMARY_STATE_INACTIVE or not self.done:
+            return
+        for name in self.names:
+            if NODES[name].role != "plant":
+                self.get_logger().info(f"the plant stopped sampling: deactivate {name}")
+                self._lifecycle_clients[name][1].call_async(
+                    ChangeState.Request(
+                        transition=Transition(
+                            id=Transition.TRANSITION_DEACTIVATE, label="deactivate"
+                        )
+                    )
+                )
 
     def _fail(self, why: str):
         self._status = (ERROR, why)
@@ -63,8 +93,10 @@ class LifecycleManagerNode(NodeBase, Node):
         if self.done:
             return
         if time.monotonic() > self._deadline:
-            return self._fail(f"{self.names[self._index]}: no answer within "
-                              f"{self.params['transition_timeout_s']:g} s ({self._phase})")
+            return self._fail(
+                f"{self.names[self._index]}: no answer within "
+                f"{self.params['transition_timeout_s']:g} s ({self._phase})"
+            )
         if self._future is not None:
             if not self._future.done():
                 return
@@ -82,17 +114,22 @@ class LifecycleManagerNode(NodeBase, Node):
 
     def _transition(self):
         name = self.names[self._index]
-        wanted = State.PRIMARY_STATE_INACTIVE if self._phase == "configure" else \
-            State.PRIMARY_STATE_ACTIVE
-        if self._state == wanted or (self._phase == "configure" and
-                                     self._state == State.PRIMARY_STATE_ACTIVE):
+        wanted = (
+            State.PRIMARY_STATE_INACTIVE
+            if self._phase == "configure"
+            else State.PRIMARY_STATE_ACTIVE
+        )
+        if self._state == wanted or (
+            self._phase == "configure" and self._state == State.PRIMARY_STATE_ACTIVE
+        ):
             return self._advance()
         if self._state not in _NEXT:
             return self._fail(f"{name} is in state {self._state}: cannot {self._phase}")
         transition, label = _NEXT[self._state]
         _, change = self._lifecycle_clients[name]
-        self._future = change.call_async(ChangeState.Request(
-            transition=Transition(id=transition, label=label)))
+        self._future = change.call_async(
+            ChangeState.Request(transition=Transition(id=transition, label=label))
+        )
         self.get_logger().info(f"{label} {name}")
 
     def _advance(self):

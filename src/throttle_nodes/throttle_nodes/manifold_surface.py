@@ -18,6 +18,7 @@ reason latched; configure and activate again to re-arm.
 Parameters: the ``manifold_surface`` schema; ``lambda2``, ``form`` and
 ``pri_floor`` change live.
 """
+
 from __future__ import annotations
 
 from .actuator import ActuatorNode
@@ -25,7 +26,7 @@ from .process import main as run_main
 
 
 class ManifoldSurfaceNode(ActuatorNode):
-    """The manifold surface and stepper around :class:`throttle_core.processors.ManifoldSurfaceCore`."""
+    """The manifold surface and stepper around ``ManifoldSurfaceCore``."""
 
     NODE = "manifold_surface"
 

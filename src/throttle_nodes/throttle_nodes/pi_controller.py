@@ -17,6 +17,7 @@ Subscribes: ``sensor_filters/state``, ``speed_reference``,
 
 Parameters: the ``pi_controller`` schema; gains and feedforward change live.
 """
+
 from __future__ import annotations
 
 from .actuator import ActuatorNode

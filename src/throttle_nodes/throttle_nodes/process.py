@@ -15,9 +15,11 @@ component container it hosts several of the graph's nodes, named by
 classes with their own names, parameters and topics; only the process is
 shared (and the per-sample hops become in-process deliveries).
 """
+
 from __future__ import annotations
 
 import argparse
+import gc
 import importlib
 import os
 import signal
@@ -28,6 +30,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
 
+from throttle_core.config import node_values, read_param_files
 from throttle_core.maps import MapError
 from throttle_core.parameters import ParameterError
 from throttle_core.registry import NODES
@@ -53,6 +56,7 @@ def _executor():
     kind = os.environ.get("THROTTLE_EXECUTOR", "events")
     if kind == "events":
         from rclpy.experimental import EventsExecutor
+
         return EventsExecutor()
     if kind != "single":
         raise ConfigurationError(f"THROTTLE_EXECUTOR must be events or single, not {kind!r}")
@@ -72,11 +76,34 @@ class _Stop:
             self.signal = signum
 
 
+def realtime_settings(classes, files) -> tuple:
+    """(priority, cpus, lock_memory) of the process: its highest-priority node's, from the files.
+
+    Read before rclpy starts (a node's parameters exist only once it does);
+    invalid files are left to the nodes' own start-up check.
+    """
+    try:
+        raw = read_param_files(*files)
+        values = [node_values(raw, cls.NODE) for cls in classes]
+    except (ParameterError, OSError):
+        return (0, "", True)
+    best = max(values, key=lambda v: v.get("realtime.priority", 0))
+    return (
+        best.get("realtime.priority", 0),
+        best.get("realtime.cpus", ""),
+        best.get("realtime.lock_memory", True),
+    )
+
+
 def run(classes, args=None) -> int:
     """Create ``classes`` (node classes) in one process and spin them; return the exit status."""
     args = list(sys.argv if args is None else args)
     files = param_files_in(args)
     stop = _Stop()
+    gc_monitor = realtime.GcMonitor()
+    # before rclpy starts its threads (DDS receive, timers): they inherit scheduler and CPUs
+    settings = realtime_settings(classes, files)
+    report = realtime.apply(*settings)
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     nodes = []
     code = 0
@@ -87,13 +114,16 @@ def run(classes, args=None) -> int:
             node = cls(param_files=files)
             nodes.append(node)
             executor.add_node(node)
-        settings = max(nodes, key=lambda n: n.params.get("realtime.priority", 0)).params
-        report = realtime.apply(settings.get("realtime.priority", 0), settings.get("realtime.cpus", ""),
-                                settings.get("realtime.lock_memory", True))
-        if settings.get("realtime.priority", 0) > 0:
+        # everything allocated at start-up moves out of the collector's way: later collections
+        # scan only what the samples allocate, which is little and short-lived
+        gc.collect()
+        gc.freeze()
+        gc_monitor.reset()
+        if settings[0] > 0:
             report["gc"] = realtime.freeze_gc()
         for node in nodes:
             node.realtime_report = report
+            node.gc_monitor = gc_monitor
             node.get_logger().info("real-time: " + "; ".join(f"{k} {v}" for k, v in report.items()))
         while stop.signal is None and not any(n.finished for n in nodes) and rclpy.ok():
             executor.spin_once(timeout_sec=0.1)
@@ -128,14 +158,19 @@ def container_main(args=None):
     """``throttle_container --nodes a,b,c [--ros-args ...]``: several nodes in one process."""
     argv = list(sys.argv if args is None else args)
     parser = argparse.ArgumentParser(prog="throttle_container", description=container_main.__doc__)
-    parser.add_argument("--nodes", required=True,
-                        help="comma-separated node names of the registry, e.g. "
-                             "sensor_filters,speed_reference,speed_surface")
+    parser.add_argument(
+        "--nodes",
+        required=True,
+        help="comma-separated node names of the registry, e.g. "
+        "sensor_filters,speed_reference,speed_surface",
+    )
     ours = parser.parse_args(remove_ros_args(argv)[1:])
     names = [n.strip() for n in ours.nodes.split(",") if n.strip()]
     unknown = [n for n in names if n not in NODES or NODES[n].package != "throttle_nodes"]
     if unknown or not names:
-        print(f"throttle_container: unknown node(s) {unknown}; known: {', '.join(NODES)}",
-              file=sys.stderr)
+        print(
+            f"throttle_container: unknown node(s) {unknown}; known: {', '.join(NODES)}",
+            file=sys.stderr,
+        )
         sys.exit(2)
     sys.exit(run([node_class(n) for n in names], argv))

@@ -14,6 +14,7 @@ Every step reports what it did or why it could not (not root, no RT budget,
 fewer CPUs than asked): :func:`apply` returns the lines, the nodes log them and
 put them on ``/diagnostics``.  With priority 0 nothing is changed.
 """
+
 from __future__ import annotations
 
 import ctypes
@@ -35,20 +36,24 @@ def apply(priority: int, cpus: str = "", lock_memory: bool = True) -> dict:
     if priority <= 0:
         report["realtime"] = "off (realtime.priority 0)"
         return report
+    # called before the process starts any thread: every thread it starts inherits these
     try:
         os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
         report["scheduler"] = f"SCHED_FIFO priority {priority}"
     except PermissionError:
         report["scheduler"] = "not applied: SCHED_FIFO needs root or CAP_SYS_NICE"
     except OSError as exc:
-        report["scheduler"] = f"not applied: {exc.strerror} (is there an RT budget, " \
-                              "/proc/sys/kernel/sched_rt_runtime_us?)"
+        report["scheduler"] = (
+            f"not applied: {exc.strerror} (is there an RT budget, "
+            "/proc/sys/kernel/sched_rt_runtime_us?)"
+        )
     wanted = _cpus(cpus)
     if wanted:
         available = os.sched_getaffinity(0)
         if not wanted <= available or len(available) < 2:
-            report["cpus"] = f"not applied: asked for {sorted(wanted)}, the machine has " \
-                             f"{sorted(available)}"
+            report["cpus"] = (
+                f"not applied: asked for {sorted(wanted)}, the machine has {sorted(available)}"
+            )
         else:
             os.sched_setaffinity(0, wanted)
             report["cpus"] = f"pinned to {sorted(wanted)}"
@@ -62,15 +67,20 @@ def apply(priority: int, cpus: str = "", lock_memory: bool = True) -> dict:
 
 
 def freeze_gc() -> str:
-    """After start-up: move every object to the permanent generation, stop automatic GC."""
-    gc.collect()
-    gc.freeze()
+    """After start-up (the heap is already frozen): stop automatic collections altogether."""
     gc.disable()
-    return "garbage collector frozen after start-up; collects only when the loop is idle"
+    return "automatic garbage collection off; collects only right after a sample's command"
 
 
 class IdleCollector:
-    """Run the cyclic GC's youngest generation when the loop has been idle, never mid-sample."""
+    """With automatic collection off: collect where a sample's work has just ended.
+
+    Called right after a node has sent its sample's output (the command, for
+    the actuator; the plant after taking it), at most once every
+    ``min_interval_s``, and only while automatic collection is off.  Young
+    objects every time, everything every tenth time, so no cycle outlives
+    ten seconds.
+    """
 
     def __init__(self, min_interval_s: float = 1.0):
         self.min_interval_s = min_interval_s
@@ -78,9 +88,47 @@ class IdleCollector:
         self.collections = 0
 
     def __call__(self):
-        """Called between samples: collect if enough time has passed."""
+        """Collect if automatic collection is off and enough time has passed."""
+        if gc.isenabled():
+            return
         now = time.monotonic()
         if now - self._last >= self.min_interval_s:
-            gc.collect(0)
+            gc.collect(2 if self.collections % 10 == 9 else 0)
             self._last = now
             self.collections += 1
+
+
+#: The process's collector (the garbage collector is process-wide).
+IDLE = IdleCollector()
+
+
+class GcMonitor:
+    """Counts the cyclic garbage collector's pauses and keeps the longest (for diagnostics)."""
+
+    def __init__(self):
+        self.pauses = 0
+        self.longest_ms = 0.0
+        self.slow = 0
+        self._start = 0.0
+        gc.callbacks.append(self._callback)
+
+    def _callback(self, phase, info):
+        if phase == "start":
+            self._start = time.perf_counter()
+            return
+        ms = (time.perf_counter() - self._start) * 1e3
+        self.pauses += 1
+        self.slow += ms > 5.0
+        self.longest_ms = max(self.longest_ms, ms)
+
+    def reset(self):
+        """Count from now on (the end of start-up)."""
+        self.pauses, self.longest_ms, self.slow = 0, 0.0, 0
+
+    def values(self) -> dict:
+        """Pauses since start-up, those over 5 ms, and the longest [ms]."""
+        return {
+            "gc.pauses": self.pauses,
+            "gc.over_5ms": self.slow,
+            "gc.longest_ms": self.longest_ms,
+        }

@@ -16,6 +16,7 @@ Parameters: ``sample_period_s``, ``maps_file`` (for the manifold volume),
 ``speed_filter_time_constant_s``, the watchdog and stamp tolerance (all
 shared, in ``/**``).
 """
+
 from __future__ import annotations
 
 from .base import ThrottleNode

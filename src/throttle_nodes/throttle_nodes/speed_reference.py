@@ -13,6 +13,7 @@ surface bounds and rate-limits whatever arrives.
 Parameters: the ``speed_reference`` schema (``profile`` sine/step/table/
 constant and its settings, in rpm), changeable live.
 """
+
 from __future__ import annotations
 
 from .base import ThrottleNode

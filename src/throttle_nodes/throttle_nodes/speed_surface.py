@@ -18,6 +18,7 @@ goes safe).
 
 Parameters: the ``speed_surface`` schema; gains, model and time advance live.
 """
+
 from __future__ import annotations
 
 from .base import ThrottleNode

@@ -1,0 +1,140 @@
+"""Time in the graph without ROS: stamp gate, sample matching under a flood, watchdog, health."""
+
+import pytest
+
+from throttle_core.timing import (
+    ERROR,
+    OK,
+    STALE,
+    Health,
+    LaggedSampler,
+    SampleSync,
+    StampGate,
+    Watchdog,
+)
+
+H = 12_000_000  # one period [ns]
+HOUR = 3600 * 10**9
+
+
+def test_gate_refuses_future_and_stale_stamps():
+    """Real time: [now - 3 periods, now + 1 period] passes; an hour ahead or 40 ms old does not."""
+    gate = StampGate(future_ns=H, max_age_ns=3 * H)
+    now = 10**12
+    assert gate.check(now, now) is None
+    assert gate.check(now + H, now) is None
+    assert gate.check(now + HOUR, now) == "future"
+    assert gate.check(now - 3 * H - 1, now) == "stale"
+    assert gate.refused == {"future": 1, "stale": 1}
+
+
+def test_gate_in_lockstep_follows_samples_not_a_late_clock():
+    """Lock-step: /clock may lag the data it stamps; a sample one period past the newest passes.
+
+    The clock says t_3 but samples t_4, t_5 arrive in turn: each is one period
+    past the newest accepted, so each passes; a stamp an hour ahead still does not.
+    """
+    gate = StampGate(future_ns=H, max_age_ns=None, follow_samples=True)
+    assert gate.check(4 * H, 3 * H) is None
+    assert gate.check(5 * H, 3 * H) is None
+    assert gate.check(5 * H + HOUR, 3 * H) == "future"
+    assert gate.check(0, 3 * H) is None  # no staleness in lock-step
+
+
+def test_sync_completes_in_order_and_drops_late_values():
+    """Samples complete when every input has arrived; a value for a completed stamp is late."""
+    done, late = [], []
+    sync = SampleSync(
+        ("a", "b"), lambda s, v: done.append((s, v)), on_late=lambda n, s: late.append(s)
+    )
+    sync.put("a", H, 1)
+    sync.put("b", 2 * H, 2)
+    sync.put("b", H, 3)
+    assert done == [(H, {"a": 1, "b": 3})]
+    sync.put("a", 2 * H, 4)
+    assert done[-1] == (2 * H, {"b": 2, "a": 4})
+    sync.put("a", H, 5)
+    assert late == [H] and sync.late == 1
+
+
+def test_a_flood_of_incomplete_samples_cannot_starve_genuine_ones():
+    """1000 values for stamps that never complete: at most 16 are held, genuine samples complete.
+
+    The gate keeps future stamps out; what reaches the sync within the window
+    is bounded by ``max_pending``, the oldest evicted first, so a genuine
+    sample whose two inputs arrive back to back always completes.
+    """
+    done = []
+    sync = SampleSync(("a", "b"), lambda s, v: done.append(s), max_pending=16)
+    for k in range(1000):
+        sync.put("a", 10 * H + k, 0)  # a flood on one input
+        if k % 100 == 0:
+            stamp = 10 * H + k + 1
+            sync.put("a", stamp, 1)
+            sync.put("b", stamp, 1)
+        assert len(sync.pending) <= 17
+    assert len(done) == 10
+
+
+def test_lagged_sampler_waits_in_lockstep_only():
+    """Lock-step: sample k waits for the estimate stamped k-1; real time uses the newest."""
+    seen = []
+    sampler = LaggedSampler(True, {"e": "nominal"}, lambda s, v, lag: seen.append((s, lag["e"])))
+    sampler.sample(0, {})
+    sampler.sample(H, {})
+    assert seen == [(0, "nominal")]
+    sampler.lagged("e", 0, "after 0")
+    assert seen[-1] == (H, "after 0")
+    free = []
+    LaggedSampler(False, {"e": "n"}, lambda s, v, lag: free.append(s)).sample(H, {})
+    assert free == [H]
+
+
+def test_watchdog_trips_on_a_stale_input_within_the_timeout():
+    """With a 3-period timeout, an on-time check trips once the newest sample is > 36 ms old."""
+    dog = Watchdog(timeout_ns=3 * H)
+    dog.feed(0)
+    assert not dog.check(3 * H)
+    assert dog.check(3 * H + 1)
+
+
+def test_watchdog_does_not_blame_its_inputs_for_its_own_lateness():
+    """A check that runs late (its node was stalled) judges the input's age at its due time.
+
+    Newest sample at 0; a check due at 24 ms runs at 64 ms, 40 ms late: the
+    samples of those 40 ms are still queued behind it, and the age at the due
+    time, 24 ms, is within the 36 ms timeout: no trip.  Had nothing arrived,
+    the next on-time check (36 ms + 1 ns) trips.  A check due at 108 ms that
+    runs at 120 ms after a sample at 60 ms: 48 ms old at its due time, stale.
+    """
+    dog = Watchdog(timeout_ns=3 * H)
+    dog.feed(0)
+    assert not dog.check(2 * H + 40_000_000, lateness_ns=40_000_000) and dog.deferred == 1
+    assert dog.check(3 * H + 1, lateness_ns=0)
+    dog.feed(5 * H)
+    assert not dog.check(5 * H + 1, lateness_ns=0)
+    assert dog.check(10 * H, lateness_ns=H)
+
+
+def test_health_changes_only_on_a_change_of_state():
+    """STALE until data; an ERROR stays until 25 good samples in a row; then OK once."""
+    health = Health(clear_after=25)
+    assert health.level == STALE
+    assert health.good("tracking") and health.level == OK
+    assert health.report(ERROR, "NaN pressure")
+    assert not health.report(ERROR, "NaN pressure")
+    for _ in range(24):
+        assert not health.good("tracking")
+    assert health.level == ERROR
+    health.report(ERROR, "NaN again")  # a relapse restarts the count
+    for _ in range(24):
+        health.good("tracking")
+    assert health.level == ERROR
+    assert health.good("tracking") and health.level == OK
+    assert health.changes == 3
+
+
+@pytest.mark.parametrize("periods, expected", [(2.5, 0.03), (3.0, 0.036)])
+def test_timeout_in_seconds(periods, expected):
+    """The watchdog timeout of 2.5 / 3 periods of 12 ms is 30 / 36 ms."""
+    assert Watchdog(int(periods * H)).timeout_ns == pytest.approx(expected * 1e9)
