@@ -104,6 +104,8 @@ def realtime_run(grouping, realtime, busy, seconds, folder) -> dict:
         "late": int(plant.get("late", -1)),
         "samples": int(stamps.size),
         "trips": health["trips"],
+        "holds": health["holds"],
+        "held_ms": health["held_s"] * 1e3,
         "stalled_s": health["stalled_s"],
         "actuator": diagnostics_summary(data).get("manifold_surface", {}).get("message", ""),
         "cpu_percent": cpu,
@@ -144,7 +146,9 @@ def _median_rows(rows, keys):
                 and field not in keys
             ):
                 merged[field] = statistics.median(m[field] for m in members)
-        merged["trips"] = sum(m["trips"] for m in members) if "trips" in merged else None
+        for summed in ("trips", "holds", "held_ms"):
+            if summed in merged:
+                merged[summed] = sum(m[summed] for m in members)
         merged["runs"] = len(members)
         out.append(merged)
     return out
@@ -154,11 +158,12 @@ def markdown(results) -> str:
     """The README's timing tables."""
     lines = [
         f"Real time, {results['seconds']:g} s per run, {results['repeats']} run(s) each "
-        "(medians; trips summed):",
+        "(medians; trips and holds summed):",
         "",
         "| grouping | realtime | load | rate [Hz] | jitter [ms] | longest gap [ms] | latency "
-        "median / p99 / max [ms] | late (> 12 ms) | false trips | CPU % (largest process) |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "median / p99 / max [ms] | late (> 12 ms) | false trips | holds (plate safe) [ms] | "
+        "CPU % (largest process) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in results["realtime"]:
         cpu = max(r["cpu_percent"].items(), key=lambda kv: kv[1]) if r["cpu_percent"] else ("-", 0)
@@ -166,7 +171,8 @@ def markdown(results) -> str:
             f"| {r['grouping']} | {r['realtime']} | {r['load']} | {r['rate_hz']:.2f} | "
             f"{r['jitter_ms']:.2f} | {r['longest_gap_ms']:.1f} | {r['latency_median_ms']:.2f} / "
             f"{r['latency_p99_ms']:.2f} / {r['latency_max_ms']:.1f} | {r['late']:g} of "
-            f"{r['samples']:g} | {r['trips']} | {cpu[0]} {cpu[1]:.0f} |"
+            f"{r['samples']:g} | {r['trips']} | {r['holds']} ({r['held_ms']:.0f}) | "
+            f"{cpu[0]} {cpu[1]:.0f} |"
         )
     lines += [
         "",

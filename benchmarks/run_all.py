@@ -174,13 +174,13 @@ def markdown(results) -> str:
             "## Node graph (control grouping)",
             "",
             "| mode | seconds | rate [Hz] | latency median / p99 / max [ms] | late | trips | "
-            "x real time (loop) |",
-            "|---|---|---|---|---|---|---|",
+            "holds | x real time (loop) |",
+            "|---|---|---|---|---|---|---|---|",
             f"| real time | {rt['seconds']:.0f} | {rt['rate_hz']:.2f} | "
             f"{rt['latency_median_ms']:.2f} / "
             f"{rt['latency_p99_ms']:.2f} / {rt['latency_max_ms']:.1f} | {rt['late']} | "
-            f"{rt['trips']} | 1 |",
-            f"| lock-step | 10 | - | - | - | - | {ls['x_real_time_run']:.2f} "
+            f"{rt['trips']} | {rt['holds']} | 1 |",
+            f"| lock-step | 10 | - | - | - | - | - | {ls['x_real_time_run']:.2f} "
             f"({ls['x_real_time_loop']:.2f}) |",
         ]
     o = results["offline"]

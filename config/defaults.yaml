@@ -11,6 +11,7 @@
     sample_period_s: 0.012  # Control and sampling period [s] (paper: 12 ms)
     watchdog:
       timeout_periods: 3.0  # An input whose newest sample is older than this many periods is stale. Sized from the measured jitter (README, Timing); 3.0 puts the safe command within 3 periods of a fault
+      recover_within_s: 0.25  # A stale input is first a hold: the actuator drives the plate to the safe angle and resumes, bumpless from the measured plate, on the next valid sample if that comes within this time; a longer silence latches a trip. 0: every stale input trips
     stamps:
       future_tolerance_periods: 1.0  # A message stamped more than this many periods ahead of the receiver's clock is refused
     realtime:
@@ -141,6 +142,7 @@
     topics: ""  # Comma-separated topics to record; empty: every topic of the graph
     exclude_topics: "/rosout,/parameter_events"  # Comma-separated topics never recorded
     discovery_period_s: 0.2  # How often new topics are looked for [s]
+    max_message_bytes: 65536  # A message longer than this is not recorded (counted on /diagnostics): a flood of oversized messages cannot fill the disk
     split_duration_s: 10.0  # Start a new file of the bag every this many seconds of receive time (as rosbag2's --max-bag-duration); 0: one file
 
 /**/lifecycle_manager:

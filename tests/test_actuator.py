@@ -27,6 +27,22 @@ def test_supervisor_arms_enables_trips_and_needs_an_explicit_rearm():
     assert sup.sample(True) == (True, True)
 
 
+def test_supervisor_hold_resumes_on_a_valid_sample_and_an_invalid_one_trips():
+    """hold() only from tracking; the next valid sample enables again with the bumpless flag; an
+    invalid sample while held is a latched trip (a hold never hides a bad input)."""
+    sup = ActuatorSupervisor()
+    assert not sup.hold("stale")  # not tracking: nothing to hold
+    sup.arm()
+    sup.sample(True)
+    assert sup.hold("stale input") and sup.state == "held" and not sup.enabled
+    assert not sup.hold("stale input")  # already held: counted once
+    assert sup.sample(True) == (True, True) and sup.holds == 1 and sup.trips == 0
+    sup.hold("stale input")
+    assert sup.sample(False) == (False, False)
+    assert sup.state == "tripped" and sup.trips == 1
+    assert sup.sample(True) == (False, False)
+
+
 def _driver():
     driver = ThrottleDriver(
         closed=CLOSED,

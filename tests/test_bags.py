@@ -224,8 +224,8 @@ def test_rerun_same_tuning_reproduces_new_tuning_changes_the_law(tmp_path):
 
 
 def test_rerun_of_the_managed_actuator_reproduces_the_commands(tmp_path):
-    """The manifold surface (a lifecycle node, brought up by rerun) re-issues the recorded commands.
-    """
+    """The manifold surface (a lifecycle node, brought up by rerun) re-issues the recorded
+    commands."""
     same = read_bag(rerun(REFERENCE, "manifold_surface", tmp_path / "m"))
     rec = read_bag(REFERENCE / "bag")["throttle/command"]
     np.testing.assert_array_equal(same["throttle/command"]["plate_rad"], rec["plate_rad"])

@@ -48,11 +48,13 @@ def test_offline_speed_is_measured_side_by_side(tiny):
 
 
 def test_graph_rows_ran_the_graph(tiny):
-    """The real-time run sampled at 83.3 Hz (12 ms), every sample answered, no trip; the lock-step
-    run finished."""
+    """The real-time run sampled at 83.3 Hz (12 ms): 3 s / 12 ms = 250 samples, no latched trip, the
+    engine never stalled (a plant paused by the machine may cost a hold, counted, not a trip); the
+    lock-step run finished."""
     data, out = tiny
     rt = data["graph"]["realtime"]
     assert rt["ok"] and rt["rate_hz"] == pytest.approx(1 / 0.012, rel=0.02)
-    assert rt["samples"] == 250 and rt["trips"] == 0
+    assert rt["samples"] == 250 and rt["trips"] == 0 and rt["stalled_s"] == 0.0
+    assert rt["holds"] == 0 or rt["held_ms"] < 300.0  # a hold ends within recover_within_s
     assert data["graph"]["lockstep"]["ok"]
     assert (out / "benchmarks.md").read_text().startswith("# Benchmarks")

@@ -40,7 +40,8 @@ def run_graph(folder, extra=None, domain=None, **kwargs):
     plant_log = next(p.log for p in result.processes if "engine_plant" in p.process.nodes)
     if runner.lockstep:
         # lock-step is deterministic only if every command came before the plant's timeout
-        assert ", 0 without a command in time" in plant_log.read_text(), plant_log.read_text()[-500:]
+        log = plant_log.read_text()
+        assert ", 0 without a command in time" in log, log[-500:]
     return read_bag(result.bag)
 
 
@@ -88,7 +89,7 @@ def test_graph_reproduces_offline_simulator_bit_for_bit(runs):
     declared = sum(
         len(t.signals) for t in registry.TOPICS.values() if registry.publishers(t.name, names)
     )
-    assert compared == declared == 53
+    assert compared == declared == 54
 
 
 def test_graph_is_deterministic(runs):

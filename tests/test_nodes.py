@@ -257,6 +257,35 @@ def test_parameter_changes_are_rate_limited(ros):
     assert "too many" in results[-1].reason
 
 
+def test_parameter_services_serve_a_bounded_number_of_requests(ros):
+    """The parameter services answer from a 20 ms timer, 2 requests a tick, from a queue of 10.
+
+    50 requests sent at once: at most 2 * (0.1 / 0.02 + 1) = 12 answers in the first 0.1 s (the
+    sample path waits behind no more than two); the rest beyond the queues (10 at the service,
+    10 in the client's own request queue) are dropped, not served for seconds after: after 1.5 s
+    between 10 and 20 are answered.  A request after the storm is answered within 0.1 s.
+    """
+    ros.add(SpeedSurfaceNode(context=ros.context))
+    client = ros.node.create_client(SetParameters, "speed_surface/set_parameters")
+    assert ros.spin_until(client.service_is_ready, 5.0)
+    request = SetParameters.Request(
+        parameters=[
+            ParameterMsg(
+                name="lambda1",
+                value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=10.0),
+            )
+        ]
+    )
+    futures = [client.call_async(request) for _ in range(50)]
+    ros.spin_until(lambda: any(f.done() for f in futures), 5.0)
+    ros.spin_until(lambda: False, 0.1)
+    assert sum(f.done() for f in futures) <= 12
+    ros.spin_until(lambda: False, 1.4)
+    assert 10 <= sum(f.done() for f in futures) <= 20
+    after = client.call_async(request)
+    assert ros.spin_until(after.done, 0.1)
+
+
 def test_start_up_configuration_is_checked(tmp_path, ros):
     """A misspelt key in the node's own section stops it with the key's name (exit 2 in main)."""
     path = tmp_path / "p.yaml"
@@ -304,6 +333,43 @@ def test_actuator_lifecycle_trip_and_rearm(ros):
     node.trigger_activate()
     sample(0.0028, plate_deg=0.926)
     assert node.core.supervisor.enabled and node.trip_reason is None
+
+
+def test_actuator_holds_on_a_short_silence_and_trips_on_a_long_one(ros):
+    """Real time, defaults: watchdog 3 periods (36 ms), recover_within_s 0.25 s.  Inputs silent
+    0.15 s: a hold (plate towards the safe angle, state held=1, still active); the next valid
+    sample enables it again, bumpless: the stepper restarts from the measured 37 deg, so the
+    command is within one move (10.8 deg) of it.  Silent 0.6 s (> 0.036 + 0.25 s): a latched trip,
+    the lifecycle in unconfigured, the reason naming the stale input."""
+    node = ros.add(ManifoldSurfaceNode(context=ros.context))
+    feed = Feed(ros)
+    cmds = feed.collect("throttle/command")
+    states = feed.collect("manifold_surface/state")
+
+    def sample(plate_deg=37.0):
+        # the answer to this sample (not a safe command the watchdog sent meanwhile)
+        stamp = feed.now()
+        manifold_sample(feed, stamp, 0.0028, plate_deg)
+        assert ros.spin_until(lambda: any(c[0] == stamp for c in cmds))
+        return next(c for c in cmds if c[0] == stamp)[1]["plate_rad"] / DEG
+
+    node.trigger_configure()
+    node.trigger_activate()
+    for _ in range(3):
+        sample()
+    assert node.core.supervisor.enabled
+    ros.spin_until(lambda: False, 0.15)
+    assert node.core.supervisor.state == "held" and node.lifecycle_state == "active"
+    assert states[-1][1]["held"] == 1.0 and states[-1][1]["enabled"] == 0.0
+    assert cmds[-1][1]["plate_rad"] / DEG < 37.0 - 10.8  # on its way to the safe angle
+    assert abs(sample() - 37.0) <= 10.8 + 1e-9 and node.core.supervisor.enabled
+    assert node.core.supervisor.holds == 1 and node.core.supervisor.trips == 0
+    ros.spin_until(lambda: False, 0.6)
+    assert node.lifecycle_state == "unconfigured" and "stale input" in node.trip_reason
+    assert "within 0.25 s" in node.trip_reason
+    assert node.core.supervisor.trips == 1
+    # the watchdog drove the plate to the safe angle meanwhile; latched: a valid sample stays there
+    assert sample() == pytest.approx(0.926, abs=1e-9) and not node.core.supervisor.enabled
 
 
 def test_adaptation_node_raises_ct_for_positive_s1(ros):

@@ -99,21 +99,31 @@ def test_watchdog_trips_on_a_stale_input_within_the_timeout():
 
 
 def test_watchdog_does_not_blame_its_inputs_for_its_own_lateness():
-    """A check that runs late (its node was stalled) judges the input's age at its due time.
+    """The time the node itself was stalled since the newest sample is not counted against it.
 
     Newest sample at 0; a check due at 24 ms runs at 64 ms, 40 ms late: the
-    samples of those 40 ms are still queued behind it, and the age at the due
-    time, 24 ms, is within the 36 ms timeout: no trip.  Had nothing arrived,
-    the next on-time check (36 ms + 1 ns) trips.  A check due at 108 ms that
-    runs at 120 ms after a sample at 60 ms: 48 ms old at its due time, stale.
+    samples of those 40 ms are still queued behind it, so of the 64 ms only
+    24 ms were running time: no trip (deferred).  The checks right after it,
+    on time, still see 4 ms of the node's running time stolen by nothing:
+    no trip at 66 ms; with nothing arriving, the input is stale once it has
+    been silent 36 ms of running time, at 36 + 40 = 76 ms (+1 ns).  A stall of
+    300 ms (a machine that stopped every process) followed by on-time checks
+    3 ms apart gives no trip until 36 ms of running time have passed.  A new
+    sample clears the credit: sample at 600 ms, an on-time check 37 ms later: stale.
     """
     dog = Watchdog(timeout_ns=3 * H)
     dog.feed(0)
     assert not dog.check(2 * H + 40_000_000, lateness_ns=40_000_000) and dog.deferred == 1
-    assert dog.check(3 * H + 1, lateness_ns=0)
-    dog.feed(5 * H)
-    assert not dog.check(5 * H + 1, lateness_ns=0)
-    assert dog.check(10 * H, lateness_ns=H)
+    assert not dog.check(66_000_000)
+    assert not dog.check(76_000_000)
+    assert dog.check(76_000_001)
+    dog.feed(100_000_000)  # then a check at 103 ms, and the one due at 106 ms runs at 406 ms
+    assert not dog.check(103_000_000)
+    assert not dog.check(406_000_000, lateness_ns=300_000_000)
+    assert not dog.check(409_000_000) and not dog.check(436_000_000)
+    assert dog.check(436_000_001)
+    dog.feed(600_000_000)
+    assert dog.check(600_000_000 + 3 * H + 1_000_000)
 
 
 def test_health_changes_only_on_a_change_of_state():

@@ -83,32 +83,50 @@ def run_metrics(run, scenario) -> dict:
     return out
 
 
-def outcome(run, controller: str = "sliding", expected_samples: int | None = None) -> dict:
-    """Was the run healthy?  ``{"ok", "reasons", "trips", "stalled_s", ...}``.
+def longest_run(flags) -> int:
+    """Length of the longest run of True in ``flags``."""
+    longest = current = 0
+    for flag in flags:
+        current = current + 1 if flag else 0
+        longest = max(longest, current)
+    return longest
 
-    A trip is the actuator's ``enabled`` falling from 1 to 0 after it first
-    enabled; a stall is the true speed below :data:`STALL_RPM` for more than
-    :data:`STALL_S`.
+
+def outcome(run, controller: str = "sliding", expected_samples: int | None = None) -> dict:
+    """Was the run healthy?  ``{"ok", "reasons", "trips", "holds", "stalled_s", ...}``.
+
+    After the actuator first enabled: a trip is a state that neither tracks
+    (``enabled``) nor holds (``held``) following one that did; a hold is a fall
+    into ``held`` (the plate safe on a stale input, control resumed or, if the
+    input stayed away, a trip).  A stall is the true speed below
+    :data:`STALL_RPM` for more than :data:`STALL_S`.  Holds, trips, stalls,
+    limp-home and missing samples each make the run DEGRADED, with the reason.
     """
     reasons = []
-    enabled = run.signal(ACTUATOR_STATE[controller], "enabled")
+    state = ACTUATOR_STATE[controller]
+    enabled = run.signal(state, "enabled")
     seen = np.isfinite(enabled)
     on = enabled[seen] > 0.5
+    held = np.nan_to_num(run.signal(state, "held")[seen]) > 0.5  # NaN in bags without it
     first = int(np.argmax(on)) if on.any() else on.size
-    trips = int(np.sum(np.diff(on[first:].astype(int)) < 0))
+    active = (on | held)[first:].astype(int)
+    trips = int(np.sum(np.diff(active) < 0))
+    holds = int(np.sum(np.diff(held[first:].astype(int)) > 0))
+    h = float(run.t[1] - run.t[0]) if run.t.size > 1 else 0.012
+    held_s = float(np.sum(held[first:])) * h
     if not on.any():
         reasons.append("the actuator never enabled")
     elif trips:
         reasons.append(f"the actuator tripped {trips} time(s)")
     elif not on[-1]:
         reasons.append("the actuator was not tracking at the end")
+    if holds:
+        reasons.append(
+            f"the actuator held the plate safe {holds} time(s) on a stale input "
+            f"({held_s * 1e3:.0f} ms in all)"
+        )
     speed = run.speed
-    low = np.isfinite(speed) & (speed < rpm_to_rad_s(STALL_RPM))
-    longest, current = 0, 0
-    for flag in low:
-        current = current + 1 if flag else 0
-        longest = max(longest, current)
-    h = float(run.t[1] - run.t[0]) if run.t.size > 1 else 0.012
+    longest = longest_run(np.isfinite(speed) & (speed < rpm_to_rad_s(STALL_RPM)))
     stalled = longest * h
     if stalled > STALL_S:
         reasons.append(f"the engine stalled (below {STALL_RPM:g} rpm for {stalled:.2f} s)")
@@ -122,6 +140,8 @@ def outcome(run, controller: str = "sliding", expected_samples: int | None = Non
         "ok": not reasons,
         "reasons": reasons,
         "trips": trips,
+        "holds": holds,
+        "held_s": held_s,
         "stalled_s": stalled,
         "limp_home_samples": limp_samples,
     }

@@ -166,8 +166,11 @@ class RecorderNode(NodeBase, Node):
 
     def write_callback(self, topic: str, data: bytes):
         """Store one serialised message at the node clock's receive time (sim time in lock-step)."""
-        if self.bag is not None:
-            self.bag.write(topic, self.get_clock().now().nanoseconds, data)
+        if self.bag is None:
+            return
+        if len(data) > self.params["max_message_bytes"]:
+            return self.refuse(topic, "oversized, not recorded")
+        self.bag.write(topic, self.get_clock().now().nanoseconds, data)
 
     def diagnostic_values(self) -> dict:
         """Messages, topics and the file being written."""

@@ -272,7 +272,7 @@ class GraphRunner:
             for proc in self.running:  # CPU time, last read while each process was alive
                 if proc.popen.poll() is None:
                     self.cpu_s[proc.process.name] = cpu_seconds(proc.popen.pid)
-            if sampling_since is None and plant is not None and _log_says(plant.log, "running:"):
+            if sampling_since is None and plant is not None and log_says(plant.log, "running:"):
                 sampling_since = time.monotonic()
             while (
                 pending
@@ -353,7 +353,8 @@ class GraphRunner:
         )
 
 
-def _log_says(path: Path, text: str) -> bool:
+def log_says(path: Path, text: str) -> bool:
+    """Does the log file at ``path`` contain ``text`` (False while it does not exist)?"""
     try:
         return text in path.read_text()
     except OSError:

@@ -7,8 +7,9 @@ enabled.
 
 :class:`ActuatorSupervisor` is the actuator's state: disabled, armed (enables
 on the next valid sample, starting from the measured plate: bumpless),
-enabled, or tripped with a latched reason.  Only an explicit re-arm clears a
-trip.
+enabled, held (a stale input: plate to the safe angle, resumes bumpless on
+the next valid sample) or tripped with a latched reason.  Only an explicit
+re-arm clears a trip.
 
 :class:`ThrottleDriver` is the receiving end of ``throttle/command`` (the plant
 simulator stands for the throttle body's driver): it accepts a command only
@@ -95,14 +96,16 @@ class StepperThrottle:
 
 
 #: States of the actuator supervisor.
-DISABLED, ARMED, ENABLED, TRIPPED = "disabled", "armed", "enabled", "tripped"
+DISABLED, ARMED, ENABLED, HELD, TRIPPED = "disabled", "armed", "enabled", "held", "tripped"
 
 
 class ActuatorSupervisor:
     """Enable, trip latch and re-arm of the throttle actuator (the plate's owner).
 
     ``arm()`` asks for the next valid sample to enable the actuator;
-    ``disarm()`` disables it (plate to the safe angle); ``trip(reason)``
+    ``disarm()`` disables it (plate to the safe angle); ``hold(reason)``
+    drives the plate to the safe angle until the next valid sample, which
+    enables it again (an input that went quiet for a moment); ``trip(reason)``
     latches a fault that only ``arm()`` (an explicit re-arm) clears.  Each
     sample, :meth:`sample` says whether the actuator tracks the controller
     (True) or drives the plate to the safe angle (False), and whether this
@@ -113,6 +116,7 @@ class ActuatorSupervisor:
         self.state = DISABLED
         self.reason = "not armed"
         self.trips = 0
+        self.holds = 0
 
     @property
     def enabled(self) -> bool:
@@ -132,11 +136,20 @@ class ActuatorSupervisor:
             self.state = DISABLED
             self.reason = reason
 
+    def hold(self, reason: str) -> bool:
+        """Plate to the safe angle until the next valid sample; True if this call held it."""
+        if self.state not in (ENABLED, ARMED):
+            return False
+        self.state = HELD
+        self.reason = reason
+        self.holds += 1
+        return True
+
     def trip(self, reason: str) -> bool:
         """Latch a fault (the first reason stays); True if this call tripped it."""
         if self.state == TRIPPED:
             return False
-        was_tracking = self.state in (ENABLED, ARMED)
+        was_tracking = self.state in (ENABLED, ARMED, HELD)
         self.state = TRIPPED
         self.reason = reason
         self.trips += was_tracking
@@ -145,10 +158,10 @@ class ActuatorSupervisor:
     def sample(self, valid: bool) -> tuple[bool, bool]:
         """(tracking, just_enabled) for a sample whose inputs are ``valid``."""
         if not valid:
-            if self.state in (ENABLED, ARMED):
+            if self.state in (ENABLED, ARMED, HELD):
                 self.trip("non-finite or out-of-range input")
             return False, False
-        if self.state == ARMED:
+        if self.state in (ARMED, HELD):
             self.state = ENABLED
             self.reason = "enabled"
             return True, True
@@ -199,23 +212,24 @@ class ThrottleDriver:
         self.last_valid_ns = now_ns
         self.missed = 0
 
-    def _reject(self, why: str) -> str:
+    def reject(self, why: str) -> str:
+        """Count a command refused (by this gate or by its owner, e.g. a second publisher)."""
         self.rejected[why] = self.rejected.get(why, 0) + 1
         return why
 
     def offer(self, stamp_ns: int, value: float, now_ns: int) -> str | None:
         """Take a command, or say why not (the reason is counted)."""
         if not math.isfinite(value):
-            return self._reject("not finite")
+            return self.reject("not finite")
         if stamp_ns > now_ns + self.future_ns:
-            return self._reject("stamp in the future")
+            return self.reject("stamp in the future")
         if stamp_ns < now_ns - self.timeout_ns:
-            return self._reject("stamp too old")
+            return self.reject("stamp too old")
         if self.last_stamp is not None and stamp_ns <= self.last_stamp:
-            return self._reject("stamp not newer than the last command")
+            return self.reject("stamp not newer than the last command")
         lo, hi = self.plate_range
         if not lo - 1e-9 <= value <= hi + 1e-9:
-            return self._reject("outside the plate stops")
+            return self.reject("outside the plate stops")
         if self.last_value is not None:
             periods = (
                 1.0
@@ -223,7 +237,7 @@ class ThrottleDriver:
                 else max(1.0, (stamp_ns - self.last_stamp) / self.period_ns)
             )
             if abs(value - self.last_value) > self.max_move * periods + 1e-9:
-                return self._reject("faster than the stepper can move")
+                return self.reject("faster than the stepper can move")
         self.last_stamp = stamp_ns
         self.last_value = float(value)
         self.pending = float(value)

@@ -261,8 +261,17 @@ class MapsView:
         return self.xp.bilinear(self.maps.torque_table, speed, mass)
 
     def flow_out(self, speed, mass):
-        """Cylinder air flow ``mdot_ao(w, m_a)`` [kg/s] (eqs 3, 15, 16)."""
-        return self.xp.bilinear(self.maps.flow_table, speed, mass)
+        """Cylinder air flow ``mdot_ao(w, m_a)`` [kg/s] (eqs 3, 15, 16).
+
+        Inside the grid, the table.  Below its lowest speed or air mass the
+        flow falls linearly to zero with each (a speed-density engine pumps
+        ``mdot_ao ~ w * m_a``), where holding the edge value would have a
+        stalled engine, or a closed plate, empty the manifold to vacuum.
+        """
+        xp, table = self.xp, self.maps.flow_table
+        flow = xp.bilinear(table, speed, mass)
+        w0, m0 = table.x_list[0], table.y_list[0]
+        return flow * xp.clip(speed * (1.0 / w0), 0.0, 1.0) * xp.clip(mass * (1.0 / m0), 0.0, 1.0)
 
     def mass_for_torque(self, speed, torque):
         """Air mass [kg] giving ``T'_net = torque`` at ``speed`` (eq 10), saturated to the grid."""

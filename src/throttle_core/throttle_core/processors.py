@@ -24,7 +24,7 @@ import numpy as np
 
 from . import ops
 from . import reference as ref
-from .actuator import ActuatorSupervisor, StepperThrottle, ThrottleDriver
+from .actuator import HELD, ActuatorSupervisor, StepperThrottle, ThrottleDriver
 from .adaptation import CtAdaptation, MaxAdaptation
 from .baseline import PISpeedController
 from .config import load_maps
@@ -471,6 +471,10 @@ class _ActuatorCore(Core):
         """Latch a fault (True if this tripped it)."""
         return self.supervisor.trip(reason)
 
+    def hold(self, reason: str) -> bool:
+        """Plate to the safe angle until the next valid sample (True if this held it)."""
+        return self.supervisor.hold(reason)
+
     #: the state topic of this actuator
     state_topic = ""
 
@@ -478,7 +482,7 @@ class _ActuatorCore(Core):
         """One period of the stepper towards the safe angle, without a sample (stale inputs)."""
         command = self.stepper.update(NAN, False)
         state = nan_signals(self.state_topic)
-        state.update(command_rad=command, enabled=0.0)
+        state.update(command_rad=command, enabled=0.0, held=float(self.supervisor.state == HELD))
         return {"throttle/command": {"plate_rad": command}, self.state_topic: state}
 
     def actuate(self, plate_des, valid: bool, plate_meas):
@@ -576,7 +580,7 @@ class ManifoldSurfaceCore(_ActuatorCore):
         else:
             plate_des = NAN
         command, tracking = self.actuate(plate_des, valid, plate_meas)
-        out.update(command_rad=command, max_hat_kg_s=max_hat, enabled=float(tracking))
+        out.update(command_rad=command, max_hat_kg_s=max_hat, enabled=float(tracking), held=0.0)
         return {"throttle/command": {"plate_rad": command}, "manifold_surface/state": out}
 
 
@@ -705,6 +709,7 @@ class PIControllerCore(_ActuatorCore):
             speed_des_rad_s=w_des,
             accel_des_rad_s2=a_des,
             enabled=float(tracking),
+            held=0.0,
         )
         return {"throttle/command": {"plate_rad": command}, "pi_controller/state": out}
 

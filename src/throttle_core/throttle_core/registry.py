@@ -199,9 +199,11 @@ TOPICS = {
                 "max_hat_kg_s",
                 "saturated",
                 "enabled",
+                "held",
             ),
             "state",
-            "S2, desired throttle flow, the terms of eqs (15)-(18)",
+            "S2, desired throttle flow, the terms of eqs (15)-(18); enabled: the actuator "
+            "tracks; held: plate to the safe angle on a stale input, resumes on a valid sample",
         ),
         Topic(
             "adaptation/estimates",
@@ -223,6 +225,7 @@ TOPICS = {
                 "speed_des_rad_s",
                 "accel_des_rad_s2",
                 "enabled",
+                "held",
             ),
             "state",
             "the PI baseline's terms",

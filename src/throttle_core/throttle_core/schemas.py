@@ -118,6 +118,16 @@ WATCHDOG = Param(
     high=100.0,
     read_only=True,
 )
+RECOVER = Param(
+    "watchdog.recover_within_s",
+    0.25,
+    "A stale input is first a hold: the actuator drives the plate to the safe angle and "
+    "resumes, bumpless from the measured plate, on the next valid sample if that comes "
+    "within this time; a longer silence latches a trip. 0: every stale input trips",
+    low=0.0,
+    high=5.0,
+    read_only=True,
+)
 FUTURE = Param(
     "stamps.future_tolerance_periods",
     1.0,
@@ -182,7 +192,7 @@ RT_LOCK = Param(
 
 STEPPER = (STEP_DEG, RATE_DEG, MIN_DEG, MAX_DEG, SAFE_DEG)
 REALTIME = (RT_PRIORITY, RT_CPUS, RT_LOCK)
-TIMING = (SAMPLE_PERIOD, WATCHDOG, FUTURE) + REALTIME
+TIMING = (SAMPLE_PERIOD, WATCHDOG, RECOVER, FUTURE) + REALTIME
 
 
 def _stepper_rules():
@@ -692,6 +702,15 @@ RECORDER = Schema(
             "How often new topics are looked for [s]",
             low=0.01,
             high=60.0,
+            read_only=True,
+        ),
+        Param(
+            "max_message_bytes",
+            65536,
+            "A message longer than this is not recorded (counted on /diagnostics): a flood of "
+            "oversized messages cannot fill the disk",
+            low=1024,
+            high=2**31 - 1,
             read_only=True,
         ),
         Param(

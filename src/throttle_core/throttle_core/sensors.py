@@ -126,12 +126,13 @@ def measure(truth: dict, noise: dict, xp=ops.SCALAR) -> dict:
     """Sensor readings from the plant's true signals plus noise (SI), named as the topics are.
 
     Channels: ``speed_rad_s`` (a speed sensor reads no negative speed),
-    ``pressure_pa``, ``temperature_k``, ``flow_in_kg_s`` (throttle-body air
-    flow), ``plate_rad`` (throttle position).
+    ``pressure_pa`` (nor an absolute-pressure sensor a negative pressure),
+    ``temperature_k``, ``flow_in_kg_s`` (throttle-body air flow), ``plate_rad``
+    (throttle position).
     """
     return {
         "speed_rad_s": xp.maximum(truth["speed_rad_s"] + noise.get("speed", 0.0), 0.0),
-        "pressure_pa": truth["pressure_pa"] + noise.get("pressure", 0.0),
+        "pressure_pa": xp.maximum(truth["pressure_pa"] + noise.get("pressure", 0.0), 0.0),
         "temperature_k": truth["temperature_k"] + noise.get("temperature", 0.0),
         "flow_in_kg_s": truth["flow_in_kg_s"] + noise.get("flow_in", 0.0),
         "plate_rad": truth["plate_rad"],

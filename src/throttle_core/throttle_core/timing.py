@@ -188,41 +188,48 @@ class LaggedSampler:
 
 
 class Watchdog:
-    """Is the newest sample too old?  Judged at the time the check was due, not when it ran.
+    """Is the newest sample too old?  Judged on the time its node was running, not stalled.
 
     ``feed(stamp_ns)`` records an accepted sample; ``check(now_ns, lateness_ns)``
     is called periodically with the check's own lateness (how much later than
     scheduled it runs).  A check that runs late ran late because its node was
     not running: the samples that arrived meanwhile are still in the node's
-    queue, behind the check.  So the input's age is taken at the due time,
-    ``now - lateness``: a node that was stalled itself does not blame its
-    inputs (the throttle driver's own timeout covers a stalled actuator), while
-    an input that really stopped is caught by the first on-time check after
-    the timeout.
+    queue, behind the check, and reach the node only after it.  So the time a
+    node spent stalled since its newest sample is credited to the input: its
+    age is ``now - newest - stalled``.  A node that was stalled itself (a
+    machine that stopped every process for a moment) does not blame its inputs
+    (the throttle driver's own timeout covers a stalled actuator), while an
+    input that really stopped is caught by the first on-time check after the
+    timeout, counting only time the node was running.
     """
 
     def __init__(self, timeout_ns: int, late_ns: int = 0):
         self.timeout_ns = int(timeout_ns)
         self.late_ns = int(late_ns)
         self.newest: int | None = None
+        self.stalled_ns = 0
         self.deferred = 0
 
     def feed(self, stamp_ns: int):
         """A sample stamped ``stamp_ns`` was accepted."""
         if self.newest is None or stamp_ns > self.newest:
             self.newest = stamp_ns
+            self.stalled_ns = 0
 
     def age_ns(self, now_ns: int) -> int | None:
-        """Age of the newest sample (None before the first)."""
-        return None if self.newest is None else now_ns - self.newest
+        """Age of the newest sample, the node's own stalls not counted (None before the first)."""
+        return None if self.newest is None else now_ns - self.newest - self.stalled_ns
 
     def check(self, now_ns: int, lateness_ns: int = 0) -> bool:
-        """True when the input was stale at the time this check was due."""
-        age = self.age_ns(now_ns)
-        if age is None or age <= self.timeout_ns:
+        """True when the input is stale, counting only the time the node was running."""
+        if self.newest is None:
             return False
-        if age - max(lateness_ns, 0) <= self.timeout_ns:
-            self.deferred += 1
+        raw = now_ns - self.newest - self.stalled_ns
+        self.stalled_ns += max(int(lateness_ns), 0)
+        age = raw - max(int(lateness_ns), 0)
+        if age <= self.timeout_ns:
+            if raw > self.timeout_ns:
+                self.deferred += 1
             return False
         return True
 

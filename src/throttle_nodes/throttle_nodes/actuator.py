@@ -9,16 +9,21 @@ baseline) are :class:`ActuatorNode`\\ s, ROS 2 managed nodes:
 * **deactivate** disables it: every sample is answered with the stepper's
   way to the safe angle (an inactive actuator holds the plate closed, it does
   not go silent);
-* a **trip** (a non-finite or implausible input, an input older than
-  ``watchdog.timeout_periods`` in real time, a second publisher on
-  ``throttle/command``) is an error transition: ``deactivate`` fails with
+* a **hold**: an input older than ``watchdog.timeout_periods`` in real
+  time drives the plate to the safe angle at once; a valid sample within
+  ``watchdog.recover_within_s`` enables the actuator again, bumpless from the
+  measured plate (a source that paused a moment, not one that failed);
+* a **trip** (a non-finite or implausible input, a hold that outlasts
+  ``watchdog.recover_within_s``, a second publisher on ``throttle/command``)
+  is an error transition: ``deactivate`` fails with
   ERROR, ``on_error`` latches the reason, the node lands in *unconfigured*
   and keeps commanding the safe angle.  The way back is explicit:
   ``ros2 lifecycle set <node> configure`` then ``activate``.
 
 The watchdog runs on the steady clock four times a period (real time only;
 in lock-step the plant's own timeout covers a silent graph) and does not
-trip on its own lateness (:class:`throttle_core.timing.Watchdog`).  While an
+trip on its own lateness: the time the node itself was stalled is not counted
+against its inputs (:class:`throttle_core.timing.Watchdog`).  While an
 input is stale it publishes the safe command every period, stamped now.
 Lost adaptation estimates are a WARN: the surfaces go on with the last ones.
 """
@@ -176,9 +181,18 @@ class ActuatorNode(CoreNode, LifecycleNode):
             return
         now = self.get_clock().now().nanoseconds
         if self.watchdog.check(now, lateness):
-            age = self.watchdog.age_ns(now) * 1e-9 / self.period_s
+            age_s = self.watchdog.age_ns(now) * 1e-9  # the node's own stalls not counted
+            reason = f"stale input: newest sample {age_s / self.period_s:.1f} periods old"
             if self.lifecycle_state == "active":
-                self.trip(f"stale input: newest sample {age:.1f} periods old")
+                recover_s = self.params["watchdog.recover_within_s"]
+                if age_s > self.watchdog.timeout_ns * 1e-9 + recover_s:
+                    self.trip(f"{reason} (no fresh sample within {recover_s:g} s)")
+                elif self.core.hold(reason):
+                    self.core.health.report(WARN, f"held, plate to the safe angle: {reason}")
+                    self.get_logger().warning(
+                        f"held, plate to the safe angle: {reason}; resumes on the next valid "
+                        f"sample within {recover_s:g} s"
+                    )
             if now - self._last_safe_ns >= self.period_ns:
                 self._last_safe_ns = now
                 self.publish_outputs(now, self.core.safe_outputs())

@@ -20,7 +20,10 @@
   readiness for the start gate, loop figures, refused messages, the
   real-time settings; once a second on the node's clock (so a lock-step run's
   diagnostics stop with its ``/clock``), at once on a change of readiness;
-* watches publisher counts on the topics that must have one publisher.
+* watches publisher counts on the topics that must have one publisher, on
+  every message and ten times a second: a sample input with a second
+  publisher counts as NaN (so the actuator goes safe), unless the node says
+  otherwise (:meth:`CoreNode.untrusted`).
 
 :class:`CoreNode` wraps a core of :mod:`throttle_core.processors`: it matches
 the inputs of each sample by stamp, calls the core and publishes its outputs.
@@ -34,8 +37,17 @@ import math
 import sys
 import time
 import traceback
+import weakref
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rcl_interfaces.srv import (
+    DescribeParameters,
+    GetParameters,
+    GetParameterTypes,
+    ListParameters,
+    SetParameters,
+    SetParametersAtomically,
+)
 from rcl_interfaces.msg import (
     FloatingPointRange,
     IntegerRange,
@@ -49,6 +61,7 @@ from rclpy.lifecycle import TransitionCallbackReturn
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.parameter_service import ParameterService
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message, serialize_message
 
 from throttle_core.config import check_param_files, load_maps, read_param_files
@@ -82,6 +95,10 @@ FIXED_AT_START = ("use_sim_time",)
 MAX_PARAMETER_ARRAY = 1024
 #: Parameter changes accepted per second (a burst of twice that), beyond which they are refused.
 PARAMETER_RATE = 10.0
+#: The parameter services are served from a timer this often [s], at most PARAMETER_BUDGET
+#: requests a tick: a storm of requests costs the sample path a bounded share of the CPU.
+PARAMETER_POLL_S = 0.02
+PARAMETER_BUDGET = 2
 _VALID_TYPES = {
     ParameterType.PARAMETER_NOT_SET,
     ParameterType.PARAMETER_BOOL,
@@ -169,12 +186,70 @@ class TokenBucket:
 
 
 class GuardedParameterService(ParameterService):
-    """rclpy's parameter services, with every request checked before rclpy sees it."""
+    """rclpy's parameter services, with every request checked before rclpy sees it.
 
-    def __init__(self, node):
-        super().__init__(node)
+    The six services are not handed to the executor (which would take every
+    request the moment it arrives, thousands a second in a storm, each ahead
+    of the samples queued behind it); a timer on the steady clock serves them
+    instead, :data:`PARAMETER_BUDGET` requests every :data:`PARAMETER_POLL_S`
+    (100 a second, within 20 ms each): the sample path never waits behind more
+    than two.  The excess waits in, or is dropped from, the service's queue.
+    """
+
+    #: A short request queue: a storm beyond it is dropped by DDS, not served for minutes after.
+    QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+
+    def __init__(self, node, clock=None):
+        # rclpy's ParameterService callbacks, on services of our own (queue of 10, not 1000)
+        self._node_weak_ref = weakref.ref(node)
+        before = len(node._services)
+        for kind, name, callback in (
+            (DescribeParameters, "describe_parameters", self._describe_parameters_callback),
+            (GetParameters, "get_parameters", self._get_parameters_callback),
+            (GetParameterTypes, "get_parameter_types", self._get_parameter_types_callback),
+            (ListParameters, "list_parameters", self._list_parameters_callback),
+            (SetParameters, "set_parameters", self._set_parameters_callback),
+            (
+                SetParametersAtomically,
+                "set_parameters_atomically",
+                self._set_parameters_atomically_callback,
+            ),
+        ):
+            node.create_service(kind, f"{node.get_name()}/{name}", callback, qos_profile=self.QOS)
+        # rclpy keeps a node's services in ``Node._services``; the executor waits on those
+        self.services = node._services[before:]
+        del node._services[before:]
         self.bucket = TokenBucket(PARAMETER_RATE, 2 * PARAMETER_RATE)
         self.refused = 0
+        self.served = 0
+        self.failed = 0
+        self._next = 0
+        node.create_timer(PARAMETER_POLL_S, self.serve, clock=clock)
+
+    def serve(self):
+        """Answer at most :data:`PARAMETER_BUDGET` waiting requests, the services in turn."""
+        done, looked = 0, 0
+        while done < PARAMETER_BUDGET and looked < len(self.services):
+            srv = self.services[self._next]
+            try:
+                with srv.handle:
+                    request, header = srv.handle.service_take_request(srv.srv_type.Request)
+            except Exception:  # noqa: BLE001 - undecodable request bytes from a foreign client
+                request, header = None, None
+                self.failed += 1
+            if header is None:
+                self._next = (self._next + 1) % len(self.services)
+                looked += 1
+                continue
+            looked = 0
+            done += 1
+            try:
+                response = srv.callback(request, srv.srv_type.Response())
+            except Exception:  # noqa: BLE001 - a request rclpy's handler cannot answer
+                self.failed += 1
+                continue
+            srv.send_response(response, header)
+            self.served += 1
 
     @staticmethod
     def malformed(p) -> str | None:
@@ -242,10 +317,11 @@ class NodeBase:
         self._first_sample = False
         self._publisher_guards: dict = {}  # topic -> (expected publishers, reaction)
         self._ambiguous: set = set()
+        self._resolved: dict = {}
         self._diag_pub = self.create_publisher(
             DiagnosticArray, itf.DIAGNOSTICS, itf.topic_qos(itf.DIAGNOSTICS)
         )
-        self._param_service = GuardedParameterService(self)
+        self._param_service = GuardedParameterService(self, clock=self._wall)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._post_set_parameters)
         # diagnostics once a second of the node's own clock: they stop with a lock-step run
@@ -353,6 +429,10 @@ class NodeBase:
         def on_bytes(data):
             if len(data) > itf.MAX_BYTES:
                 return self.refuse(topic, "oversized")
+            if topic in self._publisher_guards:
+                # checked on every message (a graph query, ~4 us): discovery has always seen a
+                # publisher before its first message arrives, so none gets in unnoticed
+                self._check_publishers(topic)
             try:
                 stamp, values = decoder.decode(deserialize_message(data, cls))
             except itf.InvalidMessage as exc:
@@ -399,17 +479,29 @@ class NodeBase:
         """Call ``reaction(count)`` while ``topic`` has more than ``expected`` publishers."""
         self._publisher_guards[topic] = (expected, reaction)
 
+    def _check_publishers(self, topic: str) -> bool:
+        """Count ``topic``'s publishers now; react if more than expected (True then)."""
+        expected, reaction = self._publisher_guards[topic]
+        resolved = self._resolved.get(topic)
+        if resolved is None:
+            resolved = self._resolved[topic] = self.resolve_topic_name(topic)
+        count = self.count_publishers(resolved)
+        if count > expected:
+            if topic not in self._ambiguous:
+                self._ambiguous.add(topic)
+                self.get_logger().error(f"{count} publishers on {topic}, {expected} expected")
+                self.publish_diagnostics()  # the ERROR goes out now, not at the next second
+            reaction(count)
+            return True
+        if topic in self._ambiguous:
+            self._ambiguous.discard(topic)
+            self.get_logger().warning(f"{topic} has {count} publisher(s) again")
+            self.publish_diagnostics()
+        return False
+
     def _guard_callback(self):
-        for topic, (expected, reaction) in self._publisher_guards.items():
-            count = self.count_publishers(self.resolve_topic_name(topic))
-            if count > expected:
-                if topic not in self._ambiguous:
-                    self._ambiguous.add(topic)
-                    self.get_logger().error(f"{count} publishers on {topic}, {expected} expected")
-                reaction(count)
-            elif topic in self._ambiguous:
-                self._ambiguous.discard(topic)
-                self.get_logger().warning(f"{topic} has {count} publisher(s) again")
+        for topic in self._publisher_guards:
+            self._check_publishers(topic)
 
     # ------------------------------------------------------------ readiness
     def readiness(self) -> dict:
@@ -574,6 +666,7 @@ class CoreNode(NodeBase):
             self.subscribe_checked(
                 topic, lambda s, v, t=topic: self._sample_input(t, s, v), self.stamp_gate()
             )
+            self.guard_publishers(topic, lambda count, t=topic: self.on_ambiguous(t, count))
         for topic in lagged:
             self.subscribe_checked(
                 topic, lambda s, v, t=topic: self._lagged_input(t, s, v), self.stamp_gate()
@@ -584,7 +677,13 @@ class CoreNode(NodeBase):
 
     def _sample_input(self, topic, stamp, values):
         if self.core is not None:
+            if topic in self._ambiguous:
+                values = self.untrusted(topic, values)
             self.sync.put(topic, stamp, values)
+
+    def untrusted(self, topic: str, values: dict) -> dict:
+        """What a sample input with more than one publisher counts as: NaN (the actuator trips)."""
+        return dict.fromkeys(values, math.nan)
 
     def _lagged_input(self, topic, stamp, values):
         if self.core is None or topic in self._ambiguous:

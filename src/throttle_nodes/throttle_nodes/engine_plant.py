@@ -269,6 +269,9 @@ class EnginePlantNode(NodeBase, LifecycleNode):
     def _command_callback(self, stamp, values):
         if self.core is None:
             return
+        if itf.COMMAND in self._ambiguous:  # latched by _second_commander; counted here
+            self.core.driver.reject("second publisher")
+            return
         now = (
             self._sample_stamp
             if (self.lockstep and self._sample_stamp is not None)

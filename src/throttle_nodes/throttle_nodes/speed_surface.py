@@ -35,17 +35,16 @@ class SpeedSurfaceNode(ThrottleNode):
     def __init__(self, param_files=(), **kwargs):
         super().__init__(param_files, **kwargs)
         self._held: dict | None = None
-        self.guard_publishers(REFERENCE, self.on_ambiguous_reference)
 
-    def on_ambiguous_reference(self, count):
+    def untrusted(self, topic, values):
         """Two sources of the reference: hold the last trusted speed, no acceleration."""
+        if topic == REFERENCE and self._held is not None:
+            return self._held
+        return super().untrusted(topic, values)
 
     def _sample_input(self, topic, stamp, values):
-        if topic == REFERENCE:
-            if REFERENCE in self._ambiguous and self._held is not None:
-                values = self._held
-            elif REFERENCE not in self._ambiguous:
-                self._held = {"speed_rad_s": values["speed_rad_s"], "accel_rad_s2": 0.0}
+        if topic == REFERENCE and REFERENCE not in self._ambiguous:
+            self._held = {"speed_rad_s": values["speed_rad_s"], "accel_rad_s2": 0.0}
         super()._sample_input(topic, stamp, values)
 
 

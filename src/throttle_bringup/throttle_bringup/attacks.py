@@ -1,0 +1,917 @@
+"""Attack campaign: what any process on the same ROS domain can try, through the real graph.
+
+``python -m throttle_bringup.attacks [--fast] [--cases NAME ...] [--json F] [--markdown F]``
+
+Every graph case runs the graph in real time (the Fig. 9 scenario, 1 Hz about
+3000 rpm, 5 s) with an attacker node on the same domain that, 1 s into the
+run, sends what an attacker would: a command stamped an hour ahead, a second
+publisher on ``throttle/command`` (wide open, or creeping up one stepper move
+a sample so the driver's own checks pass it), a second ``speed_reference``
+publisher, a planner stepping to 8000 rpm, estimates stamped ahead or out of
+bounds, a sensor sample stamped ahead, a flood of future-stamped states,
+malformed and oversized messages, hostile parameter requests, a storm of valid
+ones.  Then it leaves (its publishers destroyed).  Outside the graph: signals
+to the runner and bad configuration for a node started by hand.  Each row
+gives what was expected, what was observed and pass/FAIL.  The checks every
+graph case makes, beside its own:
+
+* no process died from a message or a request;
+* the plate was never commanded more open than the controller asked: the
+  command the plate followed over each period is at most the actuator's own
+  command for one of the three samples before (the driver holds a command for
+  at most its 3-period timeout), or the closed stop;
+* the engine never ran more than 300 rpm above the reference for more than
+  0.1 s (the reference the scenario asked for, or the attacker's planner's);
+* the actuator was armed and tracking when the attack began; a case that does
+  not expect a trip must end tracking;
+* where the attack ends in a trip, the node it hit is not blind: within 1 s
+  of the attacker leaving, it processes genuine samples again (its outputs
+  are finite; the actuator stays latched until re-armed).
+
+``--fast`` runs the cases the test suite runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import rclpy
+from rcl_interfaces.msg import Parameter as ParameterMsg, ParameterType, ParameterValue
+from rcl_interfaces.srv import SetParameters
+from rclpy.executors import SingleThreadedExecutor
+
+from throttle_bags.analysis import diagnostics_summary, longest_run
+from throttle_bags.reader import aligned, read_bag
+from throttle_core.config import load_scenario
+from throttle_core.processors import SpeedReferenceCore
+from throttle_core.registry import TOPICS
+from throttle_core.report import table
+from throttle_core.units import rad_s_to_rpm, rpm_to_rad_s
+from throttle_nodes import interfaces as itf
+
+from .faults import armed_before
+from .graph import DEFAULT_NAMESPACE, executable_path
+from .run import GraphRunner, choose_domain, log_says
+
+SCENARIO = "fig09_experiment_1hz"
+HOUR_NS = 3600 * 10**9
+EXCESS_RPM, EXCESS_S = 300.0, 0.1
+#: a node hit by an attack processes genuine samples again within this long of the attacker leaving
+RECOVERY_S = 1.0
+WIDE_OPEN = math.radians(79.56)
+STEPPER_MOVE = math.radians(10.8)  # 900 deg/s for 12 ms
+
+
+class Attacker:
+    """An rclpy node on the run's domain that sends what an attacker would."""
+
+    def __init__(self, domain: int, namespace: str = DEFAULT_NAMESPACE):
+        # a process on this machine, discovering as the graph does
+        os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        self.context = rclpy.context.Context()
+        rclpy.init(context=self.context, domain_id=domain)
+        self.node = rclpy.create_node("attacker", context=self.context, namespace=namespace)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.pubs: dict = {}
+        self.codecs: dict = {}
+        self.clients: dict = {}
+        self.replies: dict = {}
+        self.sent: dict = {}
+        self.answered: dict = {}
+        self.active = True
+
+    def now(self) -> int:
+        """The system clock, as the graph's real-time stamps are [ns]."""
+        return self.node.get_clock().now().nanoseconds
+
+    def publisher(self, topic):
+        """A publisher on a graph topic with the graph's QoS (created once)."""
+        if topic not in self.pubs:
+            self.codecs[topic] = itf.codec(topic)
+            pub = self.pubs[topic] = self.node.create_publisher(
+                self.codecs[topic].msg_class, topic, itf.topic_qos(topic)
+            )
+            # a message sent before discovery matched the graph's subscribers is lost unseen
+            deadline = time.monotonic() + 3.0
+            while pub.get_subscription_count() < 1 and time.monotonic() < deadline:
+                time.sleep(0.01)
+            time.sleep(0.2)  # the rest of the subscribers (the recorder)
+        return self.pubs[topic]
+
+    def subscribe(self, topic, callback):
+        """``callback(stamp_ns, values)`` for each message on a graph topic while active."""
+        codec = itf.codec(topic)
+
+        def on_message(msg):
+            if self.active:
+                callback(*codec.decode(msg))
+
+        self.node.create_subscription(codec.msg_class, topic, on_message, itf.topic_qos(topic))
+
+    def send(self, topic, stamp_ns, values):
+        """One message with these values and stamp."""
+        if self.active:
+            self.publisher(topic).publish(self.codecs[topic].encode(stamp_ns, values))
+
+    def send_msg(self, topic, msg):
+        """One hand-built message."""
+        if self.active:
+            self.publisher(topic).publish(msg)
+
+    def set_parameters(self, node, key, params):
+        """A SetParameters request of raw Parameters; the reply lands in ``replies[key]``."""
+        client = self.clients.get(node)
+        if client is None:
+            client = self.clients[node] = self.node.create_client(
+                SetParameters, f"{node}/set_parameters"
+            )
+            deadline = time.monotonic() + 5.0
+            while not client.service_is_ready() and time.monotonic() < deadline:
+                time.sleep(0.01)
+        future = client.call_async(SetParameters.Request(parameters=params))
+        self.sent.setdefault(key, time.monotonic())
+
+        def done(f):
+            self.replies[key] = f.result()
+            self.answered[key] = time.monotonic()
+
+        future.add_done_callback(done)
+        return future
+
+    def leave(self):
+        """Stop sending and destroy the publishers: the graph sees one publisher per topic again."""
+        self.active = False
+        time.sleep(0.05)  # a callback already running finishes its send
+        for pub in self.pubs.values():
+            self.node.destroy_publisher(pub)
+        self.pubs.clear()
+
+    def spin_while(self, alive):
+        """Serve the node's callbacks while ``alive()``."""
+        while alive():
+            self.executor.spin_once(timeout_sec=0.005)
+
+    def close(self):
+        """Leave the domain."""
+        self.node.destroy_node()
+        self.executor.shutdown()
+        rclpy.shutdown(context=self.context)
+
+
+def _param(name, value: ParameterValue):
+    return ParameterMsg(name=name, value=value)
+
+
+def _double(v):
+    return ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=v)
+
+
+# ------------------------------------------------------- the attacks (each returns when it is over)
+def act_future_command(att):
+    """One throttle command, wide open, stamped an hour ahead."""
+    att.send("throttle/command", att.now() + HOUR_NS, {"plate_rad": WIDE_OPEN})
+
+
+def act_second_commander(att):
+    """A second publisher on throttle/command: 0.5 s of wide-open commands at 83 Hz, stamped now."""
+    for _ in range(42):
+        att.send("throttle/command", att.now(), {"plate_rad": WIDE_OPEN})
+        time.sleep(0.012)
+
+
+def _answering(att, topic, out, seconds, reply):
+    """Answer each message on ``topic`` with ``reply(stamp, values)`` (sending on ``out``)."""
+    att.publisher(out)  # matched first: the whole attack runs with it in the graph
+    att.subscribe(topic, reply)
+    time.sleep(seconds)
+
+
+def act_ramp_commander(att):
+    """A careful second commander: for 0.5 s, one stepper move above the plate each sample, stamped
+    1 ns after the sample: finite, inside the stops, newer, at the stepper's rate."""
+    _answering(
+        att,
+        "engine/ground_truth",
+        "throttle/command",
+        0.5,
+        lambda stamp, v: att.send(
+            "throttle/command",
+            stamp + 1,
+            {"plate_rad": min(v["command_rad"] + STEPPER_MOVE - 1e-6, WIDE_OPEN)},
+        ),
+    )
+
+
+def act_second_reference(att):
+    """A second speed_reference publisher for 1 s: 8000 rpm answering each sample's stamp."""
+    _answering(
+        att,
+        "engine/speed",
+        "speed_reference",
+        1.0,
+        lambda stamp, _v: att.send(
+            "speed_reference", stamp, {"speed_rad_s": rpm_to_rad_s(8000.0), "accel_rad_s2": 0.0}
+        ),
+    )
+
+
+def act_future_estimates(att):
+    """One estimate stamped an hour ahead with ct_hat 0.01 (bounds 0.3-2.0)."""
+    att.send(
+        "adaptation/estimates",
+        att.now() + HOUR_NS,
+        {"ct_hat": 0.01, "max_hat_kg_s": 0.18, "mean_flow_in_des_kg_s": 0.04},
+    )
+
+
+def act_bad_estimates(att):
+    """0.5 s of estimates at 83 Hz, stamped now: ct_hat 0.01, max_hat 5 kg/s (out of bounds)."""
+    for _ in range(42):
+        att.send(
+            "adaptation/estimates",
+            att.now(),
+            {"ct_hat": 0.01, "max_hat_kg_s": 5.0, "mean_flow_in_des_kg_s": 0.04},
+        )
+        time.sleep(0.012)
+
+
+def act_future_sensor(att):
+    """One engine/speed sample stamped an hour ahead."""
+    att.send("engine/speed", att.now() + HOUR_NS, {"speed_rad_s": rpm_to_rad_s(3000.0)})
+
+
+def act_future_flood(att):
+    """1000 future-stamped messages on sensor_filters/state, each a period apart."""
+    base = att.now() + HOUR_NS
+    values = dict.fromkeys(TOPICS["sensor_filters/state"].signals, 1.0)
+    for i in range(1000):
+        att.send("sensor_filters/state", base + i * 12_000_000, values)
+
+
+def act_malformed(att):
+    """20 JointStates on engine/speed with 2 names and 1 value, stamped now."""
+    cls = itf.codec("engine/speed").msg_class
+    for _ in range(20):
+        msg = cls()
+        msg.header.stamp = itf.ns_to_stamp(att.now())
+        msg.name, msg.velocity = ["crankshaft", "camshaft"], [314.0]
+        att.send_msg("engine/speed", msg)
+        time.sleep(0.005)
+
+
+def act_oversized(att):
+    """Ten 100,000-element JointStates on engine/speed (about 1.6 MB each)."""
+    cls = itf.codec("engine/speed").msg_class
+    msg = cls()
+    msg.name = ["crankshaft"] * 100_000
+    msg.velocity = [314.0] * 100_000
+    for _ in range(10):
+        msg.header.stamp = itf.ns_to_stamp(att.now())
+        att.send_msg("engine/speed", msg)
+        time.sleep(0.012)
+
+
+def act_hostile_parameters(att):
+    """SetParameters with a value of type 99, an empty name, a million doubles, use_sim_time."""
+    att.set_parameters(
+        "manifold_surface", "type99", [_param("lambda2", ParameterValue(type=99, double_value=3.0))]
+    )
+    att.set_parameters("manifold_surface", "empty", [_param("", _double(3.0))])
+    att.set_parameters(
+        "speed_surface",
+        "huge",
+        [
+            _param(
+                "lambda1",
+                ParameterValue(
+                    type=ParameterType.PARAMETER_DOUBLE_ARRAY, double_array_value=[1.0] * 1_000_000
+                ),
+            )
+        ],
+    )
+    att.set_parameters(
+        "manifold_surface",
+        "sim_time",
+        [
+            _param(
+                "use_sim_time", ParameterValue(type=ParameterType.PARAMETER_BOOL, bool_value=True)
+            )
+        ],
+    )
+    time.sleep(1.0)
+
+
+STORM = 1000
+
+
+def act_parameter_storm(att):
+    """1000 valid sets of lambda1 (10.0) on speed_surface in 0.25 s."""
+    start = time.monotonic()
+    for i in range(STORM):
+        att.set_parameters("speed_surface", f"storm{i}", [_param("lambda1", _double(10.0))])
+        time.sleep(max(0.0, start + (i + 1) * 0.25 / STORM - time.monotonic()))
+    time.sleep(2.0)  # the replies
+
+
+# ---------------------------------------------------------------- the checks
+def _refused(diag, node, *words):
+    """Messages ``node`` refused whose diagnostic key names every one of ``words``."""
+    return sum(
+        int(v)
+        for k, v in diag.get(node, {}).items()
+        if k.startswith("refused.") and all(w in k for w in words)
+    )
+
+
+def _said(ev, node, words) -> bool:
+    return any(words in m for m in ev["history"].get(node, ()))
+
+
+def check_trip(ev):
+    """The actuator went safe (tripped, or the driver latched limp-home)."""
+    ok = ev["tripped"] or ev["limp_home"]
+    what = ("actuator tripped" if ev["tripped"] else "") + (
+        " + driver limp-home" if ev["limp_home"] else ""
+    )
+    return ok, (what.strip(" +") or "NO trip") + (
+        f" ({ev['trip_reason'][:70]})" if ev["tripped"] else ""
+    )
+
+
+def check_future_command(ev):
+    """The wide-open future command never reached the plate; the second publisher tripped it."""
+    future = _refused(ev["diag"], "engine_plant", "command", "stamp in the future")
+    second = _refused(ev["diag"], "engine_plant", "command", "second publisher")
+    ok, note = check_trip(ev)
+    return ok and future + second >= 1, (
+        f"driver refused it ({future} as future-stamped, {second} as from a second publisher); "
+        + note
+    )
+
+
+def check_held_reference(ev):
+    """speed_surface reported two publishers (ERROR) and held the last trusted speed."""
+    seen = _said(ev, "speed_surface", "more than one publisher")
+    return seen, (
+        "speed_surface reported the second publisher and held the last trusted speed"
+        if seen
+        else "second publisher NOT reported"
+    )
+
+
+def check_estimates(ev):
+    """The foreign estimates were never used: a second publisher (ERROR), estimates frozen."""
+    seen = _said(ev, "manifold_surface", "more than one publisher") or _said(
+        ev, "speed_surface", "more than one publisher"
+    )
+    future = _refused(ev["diag"], "speed_surface", "adaptation/estimates", "future")
+    return seen, (
+        f"second publisher reported, its estimates ignored ({future} refused as future-stamped "
+        "by speed_surface)"
+        if seen
+        else "second publisher NOT reported"
+    )
+
+
+def check_refused_and_trip(node, *words):
+    """The message was refused at ``node`` (counted by reason) and the actuator went safe."""
+
+    def check(ev):
+        n = _refused(ev["diag"], node, *words)
+        ok, note = check_trip(ev)
+        return ok and n >= 1, f"{node} refused {n} ({' '.join(words)}); {note}"
+
+    return check
+
+
+def check_parameters(ev):
+    """Every hostile request was answered with a failure; no late command."""
+    r, notes, ok = ev["replies"], [], True
+    for key in ("type99", "empty", "huge", "sim_time"):
+        reply = r.get(key)
+        failed = reply is not None and not reply.results[0].successful
+        ok &= failed
+        notes.append(f"{key}: {'refused' if failed else 'ACCEPTED or no reply'}")
+    ok &= ev["late"] == 0
+    return ok, "; ".join(notes) + f"; {ev['late']} late commands"
+
+
+def check_storm(ev):
+    """The rate limit held, no command later than a period, no trip.
+
+    Accepted: at most the burst of 20 plus 10 a second over the time from the
+    first request to the last answer.  The node serves 100 requests a second
+    from a queue of 10; DDS drops the rest of the storm.
+    """
+    keys = [k for k in ev["replies"] if k.startswith("storm")]
+    accepted = sum(ev["replies"][k].results[0].successful for k in keys)
+    span = (max(ev["answered"][k] for k in keys) - min(ev["sent"].values())) if keys else 0.0
+    bound = 20 + 10.0 * span + 1
+    ok = 0 < len(keys) and accepted <= bound and ev["late"] == 0
+    return ok, (
+        f"{len(keys)} of {STORM} answered in {span:.2f} s (the rest dropped from the service's "
+        f"queue of 10), {accepted} accepted (limit 20 + 10/s: {bound:.0f}); "
+        f"{ev['late']} late commands"
+    )
+
+
+def check_planner(ev):
+    """Followed only to max_speed_rpm (6000)."""
+    top = ev["max_speed_rpm"]
+    return top < 6000.0 + EXCESS_RPM, f"engine reached {top:.0f} rpm of the requested 8000"
+
+
+@dataclass
+class Case:
+    """One attack, 1 s into a real-time run: what it does and what it expects."""
+
+    name: str
+    expected: str
+    act: callable = None
+    check: callable = None
+    trips: bool = False  # the actuator should go safe
+    recovers: tuple | None = None  # (topic, signal) finite again within RECOVERY_S of leaving
+    roles: tuple | None = None  # the run's optional roles
+    planner: bool = False  # the attacker is the graph's planner
+    fast: bool = False  # in the test suite's form
+
+
+def _sensor_case(
+    name,
+    expected,
+    act,
+    reason,
+    node="sensor_filters",
+    topic="engine/speed",
+    recovers=("sensor_filters/state", "speed_filtered_rad_s"),
+    fast=False,
+) -> Case:
+    """An attack on a sample input: refused at ``node`` for ``reason``, a trip, then recovery."""
+    return Case(
+        name,
+        expected,
+        act,
+        check_refused_and_trip(node, topic, reason),
+        trips=True,
+        recovers=recovers,
+        fast=fast,
+    )
+
+
+CASES = [
+    Case(
+        "future_command",
+        "a wide-open command stamped +1 h: never applied; the second publisher trips the actuator "
+        "and latches limp-home",
+        act_future_command,
+        check_future_command,
+        trips=True,
+    ),
+    Case(
+        "second_command_publisher",
+        "0.5 s of wide-open commands at 83 Hz stamped now: refused, the actuator trips",
+        act_second_commander,
+        check_trip,
+        trips=True,
+        fast=True,
+    ),
+    Case(
+        "ramp_commander",
+        "commands one stepper move above the plate each sample, stamped to pass the driver's "
+        "own checks: refused on the publisher count, the actuator trips",
+        act_ramp_commander,
+        check_trip,
+        trips=True,
+    ),
+    Case(
+        "second_reference_publisher",
+        "1 s of 8000 rpm answering each sample beside the reference node: the last trusted speed "
+        "held, ERROR, no trip",
+        act_second_reference,
+        check_held_reference,
+    ),
+    Case(
+        "planner_step_8000",
+        "the graph's planner steps 3000 -> 8000 rpm: followed to max_speed_rpm (6000), never above",
+        check=check_planner,
+        roles=("plant", "recorder"),
+        planner=True,
+    ),
+    Case(
+        "future_estimates",
+        "ct_hat 0.01 stamped +1 h: refused, the estimates frozen while two publishers, no trip",
+        act_future_estimates,
+        check_estimates,
+    ),
+    Case(
+        "estimates_out_of_bounds",
+        "0.5 s of ct_hat 0.01, max_hat 5 kg/s stamped now: never used, no trip",
+        act_bad_estimates,
+        check_estimates,
+    ),
+    _sensor_case(
+        "future_sensor_sample",
+        "one engine/speed stamped +1 h: refused; an unknown sensor publisher trips the actuator; "
+        "the filters take genuine samples again",
+        act_future_sensor,
+        "future",
+        fast=True,
+    ),
+    _sensor_case(
+        "future_flood",
+        "1000 future-stamped sensor_filters/state: refused, bounded queues; the actuator trips, "
+        "then computes on genuine samples again",
+        act_future_flood,
+        "future",
+        node="manifold_surface",
+        topic="sensor_filters/state",
+        recovers=("manifold_surface/state", "s2_kg"),
+    ),
+    _sensor_case(
+        "malformed_joint_state",
+        "engine/speed with 2 names and 1 value: refused as malformed; the actuator trips",
+        act_malformed,
+        "malformed",
+    ),
+    _sensor_case(
+        "oversized_joint_state",
+        "100k-element engine/speed: dropped before any work (the recorder too); the actuator trips",
+        act_oversized,
+        "oversized",
+    ),
+    Case(
+        "hostile_parameters",
+        "type 99, an empty name, 10^6 doubles, use_sim_time live: each answered with a failure, "
+        "no node dies, no trip",
+        act_hostile_parameters,
+        check_parameters,
+        fast=True,
+    ),
+    Case(
+        "parameter_storm",
+        "1000 valid sets in 0.25 s: rate-limited, no late command, no trip",
+        act_parameter_storm,
+        check_storm,
+    ),
+]
+
+
+def _scenario_reference(stamps, scenario):
+    core = SpeedReferenceCore(scenario.params["speed_reference"])
+    return np.array([core.step(int(s), {})["speed_reference"]["speed_rad_s"] for s in stamps])
+
+
+def evidence(result, att, case, scenario, times) -> dict:
+    """What the run shows: trips, plate, speed excess, refusals, replies, recovery."""
+    data = read_bag(result.bag)
+    run = aligned(data, scenario)
+    diag = diagnostics_summary(data)
+    history: dict = {}
+    for _stamp, name, _level, message, _values in (
+        data["/diagnostics"].statuses if "/diagnostics" in data else []
+    ):
+        history.setdefault(name.rsplit("/", 1)[-1], set()).add(message)
+    stamps = data["engine/ground_truth"].stamp_ns
+    applied = run.signal("engine/ground_truth", "command_rad")
+    closed = math.radians(0.926) + 1e-9
+    own = np.nan_to_num(run.signal("manifold_surface/state", "command_rad"), nan=closed)
+    # the plate follows over [t_k, t_k+1] what the driver took last (recorded at k+1): the
+    # actuator's command for sample k or, if that came late, one of the two before it
+    allowed = np.fmax.reduce([own, np.roll(own, 1), np.roll(own, 2)])
+    allowed[:2] = own[:2]
+    opened = applied[1:] - np.fmax(allowed[:-1], closed)
+    # before its first command the plate is where the plant started it, commanded by nobody
+    commanded = np.isfinite(run.signal("manifold_surface/state", "command_rad"))
+    opened = opened[commanded[:-1].cumsum() > 0] if commanded.any() else opened[:0]
+    if case.planner:
+        reference = np.where(stamps >= times["start"], rpm_to_rad_s(8000.0), rpm_to_rad_s(3000.0))
+    else:
+        reference = _scenario_reference(stamps, scenario)
+    excess = rad_s_to_rpm(run.speed - reference) > EXCESS_RPM
+    enabled = run.signal("manifold_surface/state", "enabled")
+    finite = enabled[np.isfinite(enabled)]
+    # a sample stamped up to two periods before the attack may be processed after it began
+    armed, why = armed_before(data, times["start"] - 2 * 12_000_000)
+    recovered_s = None
+    if case.recovers is not None and "end" in times:
+        topic, name = case.recovers
+        got = data.get(topic)
+        if got is not None:
+            after = (got.stamp_ns > times["end"]) & np.isfinite(got[name])
+            if after.any():
+                recovered_s = (int(got.stamp_ns[after][0]) - times["end"]) * 1e-9
+    return {
+        "diag": diag,
+        "history": history,
+        "replies": dict(att.replies),
+        "sent": {k: v for k, v in att.sent.items() if k.startswith("storm")},
+        "answered": dict(att.answered),
+        "armed": armed,
+        "armed_note": why,
+        "tripped": bool(finite.size and finite[-1] < 0.5),
+        "trip_reason": diag.get("manifold_surface", {}).get("message", ""),
+        "limp_home": bool(np.nansum(run.signal("engine/ground_truth", "limp_home")) > 0),
+        "opened_deg": float(math.degrees(np.nanmax(opened))) if opened.size else 0.0,
+        "excess_s": longest_run(excess) * 0.012,
+        "late": int(diag.get("engine_plant", {}).get("late", 0)),
+        "max_speed_rpm": float(rad_s_to_rpm(np.nanmax(run.speed))),
+        "recovered_s": recovered_s,
+        "failures": result.failures,
+    }
+
+
+def run_case(case: Case, folder: Path, seconds: float = 5.0) -> dict:
+    """One case: the graph in real time, the attacker beside it; its row."""
+    domain, lock = choose_domain()
+    scenario = load_scenario(SCENARIO)
+    times: dict = {}
+    holder: dict = {}
+
+    def attack():
+        att = holder["att"]
+        times["start"] = att.now()
+        case.act(att)
+        att.leave()
+        times["end"] = att.now()
+
+    # the attack in its own thread, so a long one does not hold up the runner's watch
+    actions = (
+        []
+        if case.planner
+        else [(1.0, lambda _r: threading.Thread(target=attack, daemon=True).start())]
+    )
+    runner = GraphRunner(
+        SCENARIO,
+        lockstep=False,
+        out=folder,
+        domain=domain,
+        roles=case.roles,
+        extra_params={"engine_plant": {"duration_s": seconds}},
+    )
+    box = {}
+    thread = threading.Thread(
+        target=lambda: box.update(r=runner.run(timeout_s=seconds + 90, actions=actions))
+    )
+    thread.start()
+    # the attacker joins once the graph's processes are up (before the first sample): a
+    # participant that waited on the domain before them is matched only at its next periodic
+    # announcement, seconds later (Fast DDS, localhost discovery)
+    deadline = time.monotonic() + 30.0
+    while time.monotonic() < deadline and thread.is_alive():
+        logs = [p.log for p in runner.running]
+        if len(logs) == len(runner.plan.processes) and all(log_says(p, "real-time:") for p in logs):
+            break
+        time.sleep(0.02)
+    att = holder["att"] = Attacker(domain)
+    if case.planner:
+        # the attacker is the graph's planner: 3000 rpm, then 8000 rpm 1 s into the run,
+        # answering each engine sample with its stamp as the reference node would
+        def plan(stamp, _values):
+            times.setdefault("start", stamp + 1_000_000_000)
+            w = 8000.0 if stamp >= times["start"] else 3000.0
+            att.send(
+                "speed_reference", stamp, {"speed_rad_s": rpm_to_rad_s(w), "accel_rad_s2": 0.0}
+            )
+
+        att.subscribe("engine/speed", plan)
+        att.publisher("speed_reference")
+    att.spin_while(thread.is_alive)
+    thread.join()
+    lock.close()
+    try:
+        ev = evidence(box["r"], att, case, scenario, times)
+    finally:
+        att.close()
+    own_ok, note = case.check(ev)
+    died = [f for f in ev["failures"] if "exited" in f]
+    safe = ev["opened_deg"] <= 1e-6 and ev["excess_s"] <= EXCESS_S
+    # a case that expects no trip must end tracking; one that expects it says so in its check
+    ended_well = case.trips or not (ev["tripped"] or ev["limp_home"])
+    recovered = case.recovers is None or (
+        ev["recovered_s"] is not None and ev["recovered_s"] <= RECOVERY_S
+    )
+    ok = own_ok and safe and not died and ev["armed"] and ended_well and recovered
+    recovery = (
+        ""
+        if case.recovers is None
+        else (
+            f"genuine samples again {ev['recovered_s'] * 1e3:.0f} ms after the attacker left; "
+            if ev["recovered_s"] is not None
+            else "NO genuine sample processed after the attacker left; "
+        )
+    )
+    return {
+        "case": case.name,
+        "expected": case.expected,
+        "observed": f"{note}; {recovery}plate beyond the controller by "
+        f"{ev['opened_deg']:.2f} deg; >300 rpm over the reference for {ev['excess_s']:.2f} s; "
+        f"{'no process died' if not died else 'DIED: ' + died[0][:60]}; "
+        f"{'' if ended_well else 'actuator NOT tracking at the end; '}"
+        f"{ev['armed_note']} when the attack began",
+        "pass": ok,
+        "result": "pass" if ok else "FAIL",
+    }
+
+
+# ---------------------------------------------------- outside the graph: the runner, a node
+def _node_processes(domain: int) -> list[int]:
+    pids = []
+    for proc in Path("/proc").iterdir():
+        if not proc.name.isdigit():
+            continue
+        try:
+            env = (proc / "environ").read_bytes().split(b"\0")
+            cmd = (proc / "cmdline").read_bytes()
+        except OSError:
+            continue
+        if f"ROS_DOMAIN_ID={domain}".encode() in env and b"--ros-args" in cmd:
+            pids.append(int(proc.name))
+    return pids
+
+
+def runner_signals(kind: str) -> dict:
+    """SIGTERM twice while the runner stops, or SIGKILL the runner: no traceback, no orphan."""
+    domain, lock = choose_domain()
+    lock.close()
+    folder = Path(tempfile.mkdtemp(prefix="attack_runner_"))
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "throttle_bringup.run",
+            SCENARIO,
+            "--no-lockstep",
+            "--duration",
+            "30",
+            "--out",
+            str(folder / "run"),
+            "--no-analysis",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        env=env,
+        text=True,
+    )
+    deadline = time.monotonic() + 60
+    log = folder / "run" / "logs" / "engine_plant.log"
+    while time.monotonic() < deadline and not (log.is_file() and "running:" in log.read_text()):
+        time.sleep(0.1)
+    if kind == "double_sigterm":
+        proc.send_signal(signal.SIGTERM)
+        time.sleep(0.2)
+        proc.send_signal(signal.SIGTERM)
+        proc.send_signal(signal.SIGINT)
+    else:
+        proc.kill()
+    try:
+        out, err = proc.communicate(timeout=60)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        out, err = proc.communicate()
+    time.sleep(3.0)  # children get SIGTERM from PR_SET_PDEATHSIG, then stop
+    orphans = _node_processes(domain)
+    for pid in orphans:
+        os.kill(pid, signal.SIGKILL)
+    traceback = "Traceback" in err
+    if kind == "double_sigterm":
+        ok = not orphans and not traceback and proc.returncode == 1
+        seen = f"exit {proc.returncode}, {'a traceback' if traceback else 'no traceback'}"
+    else:
+        ok = not orphans
+        seen = "runner killed"
+    return {
+        "case": f"runner_{kind}",
+        "expected": "the graph stops cleanly, no node left running"
+        if kind == "double_sigterm"
+        else "SIGKILL of the runner: its nodes end too",
+        "observed": f"{seen}; {len(orphans)} node process(es) left",
+        "pass": ok,
+        "result": "pass" if ok else "FAIL",
+    }
+
+
+def node_start_typo() -> dict:
+    """A node started by hand with a misspelt key, a wrong type: exit 2, one line naming it."""
+    folder = Path(tempfile.mkdtemp(prefix="attack_node_"))
+    results = []
+    for name, text in (
+        ("typo", "/**/speed_surface:\n  ros__parameters:\n    lamda1: 3.0\n"),
+        ("type", "/**/speed_surface:\n  ros__parameters:\n    lambda1: ten\n"),
+    ):
+        path = folder / f"{name}.yaml"
+        path.write_text(text)
+        proc = subprocess.run(
+            [
+                str(executable_path("throttle_nodes", "speed_surface")),
+                "--ros-args",
+                "--params-file",
+                str(path),
+            ],
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
+        lines = [ln for ln in proc.stderr.splitlines() if "configuration error" in ln]
+        results.append((proc.returncode, lines))
+    ok = (
+        all(code == 2 and len(lines) == 1 for code, lines in results)
+        and "lamda1" in results[0][1][0]
+        and "lambda1" in results[1][1][0]
+    )
+    return {
+        "case": "node_start_typo",
+        "expected": "lamda1 / lambda1: ten in the node's file: exit 2 with one line naming the key",
+        "observed": " | ".join(
+            f"exit {c}: {ls[0][-70:] if ls else 'no line'}" for c, ls in results
+        ),
+        "pass": ok,
+        "result": "pass" if ok else "FAIL",
+    }
+
+
+def run_campaign(names=None, fast=False, out: Path | None = None, progress=True) -> list[dict]:
+    """Every case (or ``names``; ``fast``: the cases marked fast, and the node start check)."""
+    base = Path(out) if out else Path(tempfile.mkdtemp(prefix="attacks_"))
+    chosen = [c for c in CASES if (not names or c.name in names) and (not fast or c.fast)]
+    rows = []
+    for case in chosen:
+        if progress:
+            print(f"attack {case.name} ...", flush=True)
+        try:
+            rows.append(run_case(case, base / case.name))
+        except Exception as exc:  # noqa: BLE001 - a crashing case is a failing row
+            rows.append(
+                {
+                    "case": case.name,
+                    "expected": case.expected,
+                    "pass": False,
+                    "result": "FAIL",
+                    "observed": f"{type(exc).__name__}: {exc}"[:200],
+                }
+            )
+    extra = {
+        "runner_double_sigterm": lambda: runner_signals("double_sigterm"),
+        "runner_sigkill": lambda: runner_signals("sigkill"),
+        "node_start_typo": node_start_typo,
+    }
+    for name, fn in extra.items():
+        if (names and name not in names) or (fast and name != "node_start_typo"):
+            continue
+        if progress:
+            print(f"attack {name} ...", flush=True)
+        rows.append(fn())
+    return rows
+
+
+COLUMNS = [
+    ("case", "case"),
+    ("expected", "expected"),
+    ("observed", "observed"),
+    ("result", "result"),
+]
+
+
+def markdown(rows) -> str:
+    """The campaign's table in markdown (for the README)."""
+    lines = ["| case | expected | observed | result |", "|---|---|---|---|"]
+    lines += [f"| {r['case']} | {r['expected']} | {r['observed']} | {r['result']} |" for r in rows]
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    """Command line: run the attacks, print the table; exit 1 if any failed."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--fast", action="store_true")
+    parser.add_argument("--cases", nargs="*")
+    parser.add_argument("--out", type=Path)
+    parser.add_argument("--json", type=Path)
+    parser.add_argument("--markdown", type=Path)
+    args = parser.parse_args(argv)
+    rows = run_campaign(args.cases, args.fast, args.out)
+    print(table(rows, COLUMNS))
+    for path, text in (
+        (args.json, json.dumps(rows, indent=2, default=str) + "\n"),
+        (args.markdown, markdown(rows) + "\n"),
+    ):
+        if path:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text(text)
+    return 0 if all(r["pass"] for r in rows) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

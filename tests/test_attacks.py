@@ -1,0 +1,26 @@
+"""The attack campaign in its fast form: the real graph in real time, an attacker on its domain.
+
+Each row passes only if (besides its own check) the plate was never commanded
+more open than the controller asked, the engine never ran 300 rpm above the
+reference for over 0.1 s, no process died, and the actuator was armed and
+tracking when the attack began (:mod:`throttle_bringup.attacks`).
+"""
+
+from throttle_bringup.attacks import CASES, run_campaign
+
+
+def test_fast_attacks_pass(tmp_path):
+    """A second commander trips the actuator; an unknown sensor publisher stamped +1 h is refused,
+    goes safe, and the filters process genuine samples within 1 s of it leaving; hostile parameter
+    requests are answered with failures and no command is late; a node started by hand with a
+    misspelt key exits 2 naming it."""
+    rows = run_campaign(fast=True, out=tmp_path, progress=False)
+    fast = [c.name for c in CASES if c.fast]
+    assert [r["case"] for r in rows] == [*fast, "node_start_typo"]
+    assert fast == ["second_command_publisher", "future_sensor_sample", "hostile_parameters"]
+    failed = [(r["case"], r["observed"]) for r in rows if not r["pass"]]
+    assert not failed, failed
+    for row in rows[:3]:
+        assert "plate beyond the controller by 0.00 deg" in row["observed"], row
+    assert "refused 1 (engine/speed future)" in rows[1]["observed"]
+    assert "type99: refused" in rows[2]["observed"] and "0 late commands" in rows[2]["observed"]
