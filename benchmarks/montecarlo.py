@@ -29,7 +29,7 @@ from tqdm import tqdm  # noqa: E402
 
 from throttle_core.montecarlo import campaign, draw, summary  # noqa: E402
 
-SCENARIO = "fig13_14_experiment_adapt_modified"
+SCENARIO = "model_experiment_adapt_modified"
 
 
 def plot(result, out: Path, limit: float):

@@ -4,16 +4,18 @@
 ``python benchmarks/run_all.py [--out results/benchmarks] [--seeds 5] [--graph-seconds 60]
 [--tiny]``
 
-1. Control accuracy: the sliding controller with the preview advance, with
-   the eq (22) extrapolation, without advance, with the modified adaptation
-   laws, and the PI baseline with feedforward, on the same scenarios, each
-   over ``--seeds`` noise seeds in one batch: medians of the RMS and peak
+1. Control accuracy on the test-stand engine (and the load steps on the
+   controller's own model): the paper's laws with the preview advance, with
+   the eq (22) extrapolation and without advance, the robust additions, and
+   the fair PI (feedforward, calibrated on the test stand), each over
+   ``--seeds`` noise seeds on a process pool: medians of the RMS and peak
    error of the true speed, the worst peak, and the control effort.
 2. The graph's timing (``graph_timing.py``): real time for
    ``--graph-seconds`` in the default grouping, and lock-step speed.
 3. Offline speed, measured side by side in this run: one engine on Python
-   floats (what the graph computes), the same on numpy (one draw), and a
-   batch of 1000 draws, as multiples of real time.
+   floats (what the graph computes) on the maps and on the test stand, the
+   maps engine on numpy (one draw), and a batch of 1000 draws, as multiples
+   of real time.
 
 ``--tiny`` shrinks everything to seconds (the tests run it).  Writes
 ``benchmarks.json`` and ``benchmarks.md``.
@@ -21,6 +23,8 @@
 
 import argparse
 import json
+import multiprocessing
+import os
 import statistics
 import sys
 import tempfile
@@ -29,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from throttle_core.config import load_scenario
+from throttle_core.config import config_dir, load_scenario
 from throttle_core.metrics import throttle_activity, tracking_error
 from throttle_core.simulator import simulate
 
@@ -41,31 +45,25 @@ SCENARIOS = {
     "2 Hz sine": ("fig10_experiment_2hz", {}),
     "3 Hz sine": ("fig11_experiment_3hz", {}),
     "step": ("fig12_experiment_step", {}),
-    "load steps": ("load_steps", {}),
-    "C_t, MAX +50 %": (
-        "fig09_experiment_1hz",
-        {
-            "engine_plant": {"plant.ct": 1.5, "plant.max_kg_s": 0.27, "duration_s": 15.0},
-            "analysis": {"settle_time_s": 5.0},
-        },
-    ),
+    "C_t, MAX +50 %": ("fig13_14_experiment_adapt_modified", {}),
+    "load steps (model)": ("load_steps", {}),
 }
-OFF = {"ct.law": "off", "max.law": "off"}
+ROBUST = config_dir() / "modes" / "robust.yaml"
+#: label -> (controller, extra parameter files, overrides) on top of the scenario
 CONTROLLERS = {
-    "sliding, preview": ("sliding", {"adaptation": OFF}),
-    "sliding, eq (22)": (
+    "sliding, paper laws, preview": ("sliding", (), {}),
+    "sliding, paper laws, eq (22)": (
         "sliding",
-        {"adaptation": OFF, "speed_surface": {"time_advance.mode": "extrapolate"}},
+        (),
+        {"speed_surface": {"time_advance.mode": "extrapolate"}},
     ),
-    "sliding, no advance": (
+    "sliding, paper laws, no advance": (
         "sliding",
-        {"adaptation": OFF, "speed_surface": {"time_advance.mode": "none"}},
+        (),
+        {"speed_surface": {"time_advance.mode": "none"}},
     ),
-    "sliding + adaptation": (
-        "sliding",
-        {"adaptation": {"ct.law": "modified", "max.law": "modified"}},
-    ),
-    "PI baseline": ("pi", {"adaptation": OFF}),
+    "sliding + robust additions": ("sliding", (ROBUST,), {}),
+    "PI, fair (feedforward)": ("pi", (), {}),
 }
 RECORD = ("engine/ground_truth:speed_rad_s", "speed_reference:speed_rad_s", "throttle/command")
 
@@ -78,11 +76,27 @@ def _merge(*dicts):
     return out
 
 
-def accuracy(seeds: int, duration: float | None, scenarios=None):
-    """Medians over seeds of every controller on every scenario."""
-    rows = []
+def _one(job):
+    """One offline run (one engine, Python floats): its RMS, peak and control effort."""
+    name, controller, files, overrides, seed = job
+    scenario = load_scenario(
+        name, *files, overrides=_merge(overrides, {"engine_plant": {"seed": seed}})
+    )
+    out = simulate(scenario, controller=controller, record=RECORD)
+    err = tracking_error(out.t, out.speed, out.speed_des, scenario.settle_time)
+    effort = throttle_activity(out.t, out["throttle/command"]["plate_rad"], scenario.settle_time)
+    return err["rms_rpm"], err["peak_rpm"], effort["mean_rate_deg_s"]
+
+
+def accuracy(seeds: int, duration: float | None, scenarios=None, workers=None):
+    """Medians over seeds of every controller on every scenario (runs on a process pool).
+
+    The test-stand engine simulates one engine per run, so each (scenario,
+    controller, seed) is its own run; the pool spreads them over the cores.
+    """
+    jobs, keys = [], []
     for label, (name, scen_over) in (scenarios or SCENARIOS).items():
-        for ctl_label, (controller, ctl_over) in CONTROLLERS.items():
+        for ctl_label, (controller, files, ctl_over) in CONTROLLERS.items():
             overrides = _merge(scen_over, ctl_over)
             if duration is not None:
                 overrides = _merge(
@@ -92,50 +106,48 @@ def accuracy(seeds: int, duration: float | None, scenarios=None):
                         "analysis": {"settle_time_s": min(1.0, duration / 2)},
                     },
                 )
-            scenario = load_scenario(name, overrides=overrides)
-            out = simulate(
-                scenario, controller=controller, n=seeds, seeds=range(1, seeds + 1), record=RECORD
-            )
-            err = tracking_error(out.t, out.speed, out.speed_des, scenario.settle_time)
-            effort = [
-                throttle_activity(
-                    out.t, out["throttle/command"]["plate_rad"][:, i], scenario.settle_time
-                )["mean_rate_deg_s"]
-                for i in range(seeds)
-            ]
-            rows.append(
-                {
-                    "scenario": label,
-                    "controller": ctl_label,
-                    "rms_rpm": float(np.median(err["rms_rpm"])),
-                    "peak_rpm": float(np.median(err["peak_rpm"])),
-                    "worst_peak_rpm": float(np.max(err["peak_rpm"])),
-                    "effort_deg_s": float(np.median(effort)),
-                    "seeds": seeds,
-                }
-            )
+            for seed in range(1, seeds + 1):
+                jobs.append((name, controller, files, overrides, seed))
+                keys.append((label, ctl_label))
+    with multiprocessing.Pool(workers or os.cpu_count()) as pool:
+        results = pool.map(_one, jobs)
+    rows = []
+    for key in dict.fromkeys(keys):
+        got = np.array([r for k, r in zip(keys, results) if k == key])
+        rows.append(
+            {
+                "scenario": key[0],
+                "controller": key[1],
+                "rms_rpm": float(np.median(got[:, 0])),
+                "peak_rpm": float(np.median(got[:, 1])),
+                "worst_peak_rpm": float(np.max(got[:, 1])),
+                "effort_deg_s": float(np.median(got[:, 2])),
+                "seeds": seeds,
+            }
+        )
     return rows
 
 
 def offline_speed(repeats: int, batch: int, duration: float | None):
     """Real-time factors of the offline simulator, measured side by side."""
-    scenario = load_scenario(
-        "fig11_experiment_3hz",
-        overrides={"engine_plant": {"duration_s": duration}} if duration else None,
-    )
+    over = {"engine_plant": {"duration_s": duration}} if duration else None
+    scenario = load_scenario("model_experiment_3hz", overrides=over)
+    stand = load_scenario("fig11_experiment_3hz", overrides=over)
 
-    def timed(n):
+    def timed(n, sc=scenario):
         start = time.perf_counter()
-        simulate(scenario, n=n, record=RECORD)
+        simulate(sc, n=n, record=RECORD)
         return time.perf_counter() - start
 
     scalar = statistics.median(timed(None) for _ in range(repeats))
+    teststand = statistics.median(timed(None, stand) for _ in range(repeats))
     vector = statistics.median(timed(1) for _ in range(repeats))
     many = statistics.median(timed(batch) for _ in range(max(1, repeats // 2)))
     d = scenario.duration
     return {
         "simulated_s": d,
         "scalar_x_real_time": d / scalar,
+        "teststand_x_real_time": d / teststand,
         "numpy_one_x_real_time": d / vector,
         "scalar_over_numpy": vector / scalar,
         "batch": batch,
@@ -188,8 +200,9 @@ def markdown(results) -> str:
         "",
         "## Offline simulator",
         "",
-        f"One engine on Python floats: {o['scalar_x_real_time']:.1f} x real time, "
-        f"{o['scalar_over_numpy']:.1f} x the same run on numpy "
+        f"One engine on Python floats: {o['scalar_x_real_time']:.1f} x real time on the maps, "
+        f"{o['teststand_x_real_time']:.1f} x on the test-stand engine; the maps engine "
+        f"{o['scalar_over_numpy']:.1f} x faster than the same run on numpy "
         f"({o['numpy_one_x_real_time']:.1f} x); "
         f"a batch of {o['batch']}: {o['batch_draw_s_per_s']:.0f} draw-seconds per second "
         f"({o['batch_over_scalar']:.0f} x the one engine).",
@@ -214,7 +227,7 @@ def main(argv=None):
             2.0 if tiny else None,
             {k: SCENARIOS[k] for k in ("1 Hz sine", "3 Hz sine")} if tiny else None,
         ),
-        "offline": offline_speed(1 if tiny else 5, 20 if tiny else 1000, 1.0 if tiny else None),
+        "offline": offline_speed(1 if tiny else 5, 20 if tiny else 1000, 3.0 if tiny else None),
     }
     if not args.no_graph:
         results["graph"] = graph(3.0 if tiny else args.graph_seconds)

@@ -104,6 +104,8 @@
       switching_gain_rpm_s: 0.0  # Switching term k of -J_e*k*sat(S1/phi) [rpm/s]; 0: off (the paper's law)
       boundary_layer_rpm: 20.0  # Boundary layer phi of the switching term [rpm]
       integral_gain_1_s2: 0.0  # Integral action k_i of -J_e*k_i*int(S1) [1/s^2]; 0: off (the paper's law)
+      inertia_gain: 0.0  # Inertia estimate: gamma_J of dJ_hat/dt = -gamma_J*S1*wdot_des [kg m^2 s/rad^2]; 0: off (the paper's law, J_e fixed)
+      advance_gain: 0.0  # Advance estimate: gamma_t of dt_hat/dt = -gamma_t*S1*jerk_des [s^2/rad]; 0: off (the modelled advance)
     reference:
       min_speed_rpm: 600.0  # Lowest reference speed followed [rpm]
       max_speed_rpm: 6000.0  # Highest reference speed followed [rpm]
@@ -157,3 +159,4 @@
     figure: ""  # The paper's figure(s) this scenario reproduces
     settle_time_s: 1.0  # Metrics ignore the first settle_time_s of the run [s]
     controller: "sliding"  # Controller of the run: the sliding surfaces or the PI baseline
+    base: ""  # A file of scenarios/base/ the scenario builds on (its parameters come between defaults.yaml and the scenario's own); empty: none

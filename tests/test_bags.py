@@ -80,7 +80,8 @@ def _write(bag, k, receive=None):
 
 
 def test_reference_bag_reads_as_the_offline_run():
-    """The committed reference bag (2 s of Fig. 11, graph) is the offline run, exactly."""
+    """The committed reference bag (2 s of Fig. 11 on the test stand, graph) is the offline run,
+    exactly."""
     data = read_bag(REFERENCE / "bag")
     run = aligned(data)
     assert run.t.size == 167

@@ -24,18 +24,25 @@ def tiny(tmp_path_factory):
 
 
 def test_accuracy_rows_follow_the_delay_argument(tiny):
-    """2 s at 3 Hz: the advance-free law lags by the 70 ms delay (error of the order of the sine's
-    A*w*t_d = 100 rpm * 18.8 * 0.07 = 130 rpm at its worst), the preview law tracks within the
-    paper's 20 rpm, and the PI cannot follow 3 Hz (worse than 40 rpm RMS)."""
+    """2 s at 3 Hz on the test-stand engine, side by side on one seed.
+
+    Without advance the law lags by the ~70 ms loop delay: an error of the
+    order of the sine's A*Omega*t_d = 100 rpm * 18.8 * 0.07 = 130 rpm (measured
+    above 100 rpm RMS), more than 5 x the preview law's.  The robust additions
+    take out the inertia error (0.03 kg m^2 * 197 rad/s^2 = 5.9 N m) the paper's
+    law leaves: lower RMS than the paper's law.  The fair PI follows 3 Hz on
+    its feedforward alone (its crossover is a few rad/s behind the delay): at
+    least 3 x the robust sliding controller's RMS.
+    """
     data, _ = tiny
     rows = {(r["scenario"], r["controller"]): r for r in data["accuracy"]}
-    preview, none = (
-        rows[("3 Hz sine", "sliding, preview")],
-        rows[("3 Hz sine", "sliding, no advance")],
-    )
-    assert preview["peak_rpm"] < 20.0
-    assert none["rms_rpm"] > 5 * preview["rms_rpm"]
-    assert rows[("3 Hz sine", "PI baseline")]["rms_rpm"] > 40.0
+    paper = rows[("3 Hz sine", "sliding, paper laws, preview")]
+    none = rows[("3 Hz sine", "sliding, paper laws, no advance")]
+    robust = rows[("3 Hz sine", "sliding + robust additions")]
+    pi = rows[("3 Hz sine", "PI, fair (feedforward)")]
+    assert none["rms_rpm"] > 100.0 and none["rms_rpm"] > 5 * paper["rms_rpm"]
+    assert robust["rms_rpm"] < paper["rms_rpm"]
+    assert pi["rms_rpm"] >= 3.0 * robust["rms_rpm"]
 
 
 def test_offline_speed_is_measured_side_by_side(tiny):

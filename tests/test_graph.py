@@ -89,7 +89,7 @@ def test_graph_reproduces_offline_simulator_bit_for_bit(runs):
     declared = sum(
         len(t.signals) for t in registry.TOPICS.values() if registry.publishers(t.name, names)
     )
-    assert compared == declared == 54
+    assert compared == declared == 55
 
 
 def test_graph_is_deterministic(runs):

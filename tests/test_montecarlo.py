@@ -10,7 +10,7 @@ from throttle_core.config import load_scenario
 from throttle_core.simulator import simulate
 from throttle_core.metrics import tracking_error
 
-SCENARIO = "fig13_14_experiment_adapt_modified"
+SCENARIO = "model_experiment_adapt_modified"
 DURATION = 6.0  # past the scenario's 5 s settling time
 
 

@@ -63,7 +63,7 @@ def test_quantize_rounds_half_to_even_and_clamps(x, expected):
     assert int(V.quantize(np.array([x]), 87)[0]) == expected
 
 
-@pytest.mark.parametrize("scenario", ["fig11_experiment_3hz", "fig13_14_experiment_adapt_original"])
+@pytest.mark.parametrize("scenario", ["model_experiment_3hz", "fig05_06_sim_adapt_original"])
 def test_closed_loop_scalar_equals_vector(scenario):
     """A whole 2 s closed-loop run on Python floats equals the numpy run of one draw.
 

@@ -1,5 +1,6 @@
-# Figs. 13-14: adaptation under experiment conditions, modified laws (39), (41), 1 Hz sine:
-# the engine's C_t and MAX are 50 % above the controller's nominal model.
+# Figs. 13-14, simulated: adaptation with the modified laws against the test-stand engine
+# (scenarios/base/teststand.yaml), 1 Hz sine; its torque and throttle flow are scaled 1.5 x
+# on top of its own differences from the controller's model (C_t and MAX 50 % above nominal).
 /**/engine_plant:
   ros__parameters:
     duration_s: 15.0
@@ -14,6 +15,7 @@
       law: modified
 /**/analysis:
   ros__parameters:
-    title: "Parameter adaptation, modified laws, experiment"
+    base: teststand
+    title: "Simulated experiment: parameter adaptation, modified laws, test-stand engine"
     figure: "13-14 (modified)"
     settle_time_s: 5.0

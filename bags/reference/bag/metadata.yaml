@@ -5,7 +5,7 @@ rosbag2_bagfile_information:
     nanoseconds: 1992000000
   starting_time:
     nanoseconds_since_epoch: 0
-  message_count: 2210
+  message_count: 2214
   topics_with_message_count:
   - topic_metadata:
       name: /throttle/engine/speed
@@ -336,7 +336,29 @@ rosbag2_bagfile_information:
           nsec: 0
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
-    message_count: 29
+    message_count: 31
+  - topic_metadata:
+      name: /throttle/manifold_surface/transition_event
+      type: lifecycle_msgs/msg/TransitionEvent
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: keep_last
+        depth: 0
+        reliability: reliable
+        durability: volatile
+        deadline:
+          sec: 0
+          nsec: 0
+        lifespan:
+          sec: 0
+          nsec: 0
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 0
+          nsec: 0
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_d5f8873a2f0146498f812d7885c7327ce27e463d36811d8792f35ee38c0d6c38
+    message_count: 6
   - topic_metadata:
       name: /throttle/engine_plant/transition_event
       type: lifecycle_msgs/msg/TransitionEvent
@@ -359,28 +381,6 @@ rosbag2_bagfile_information:
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_d5f8873a2f0146498f812d7885c7327ce27e463d36811d8792f35ee38c0d6c38
     message_count: 6
-  - topic_metadata:
-      name: /throttle/manifold_surface/transition_event
-      type: lifecycle_msgs/msg/TransitionEvent
-      serialization_format: cdr
-      offered_qos_profiles:
-      - history: keep_last
-        depth: 0
-        reliability: reliable
-        durability: volatile
-        deadline:
-          sec: 0
-          nsec: 0
-        lifespan:
-          sec: 0
-          nsec: 0
-        liveliness: automatic
-        liveliness_lease_duration:
-          sec: 0
-          nsec: 0
-        avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_d5f8873a2f0146498f812d7885c7327ce27e463d36811d8792f35ee38c0d6c38
-    message_count: 4
   compression_format: ''
   compression_mode: ''
   relative_file_paths:
@@ -391,6 +391,6 @@ rosbag2_bagfile_information:
       nanoseconds_since_epoch: 0
     duration:
       nanoseconds: 1992000000
-    message_count: 2210
+    message_count: 2214
   custom_data: null
   ros_distro: jazzy

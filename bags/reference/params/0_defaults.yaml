@@ -11,6 +11,7 @@
     sample_period_s: 0.012  # Control and sampling period [s] (paper: 12 ms)
     watchdog:
       timeout_periods: 3.0  # An input whose newest sample is older than this many periods is stale. Sized from the measured jitter (README, Timing); 3.0 puts the safe command within 3 periods of a fault
+      recover_within_s: 0.25  # A stale input is first a hold: the actuator drives the plate to the safe angle and resumes, bumpless from the measured plate, on the next valid sample if that comes within this time; a longer silence latches a trip. 0: every stale input trips
     stamps:
       future_tolerance_periods: 1.0  # A message stamped more than this many periods ahead of the receiver's clock is refused
     realtime:
@@ -103,6 +104,8 @@
       switching_gain_rpm_s: 0.0  # Switching term k of -J_e*k*sat(S1/phi) [rpm/s]; 0: off (the paper's law)
       boundary_layer_rpm: 20.0  # Boundary layer phi of the switching term [rpm]
       integral_gain_1_s2: 0.0  # Integral action k_i of -J_e*k_i*int(S1) [1/s^2]; 0: off (the paper's law)
+      inertia_gain: 0.0  # Inertia estimate: gamma_J of dJ_hat/dt = -gamma_J*S1*wdot_des [kg m^2 s/rad^2]; 0: off (the paper's law, J_e fixed)
+      advance_gain: 0.0  # Advance estimate: gamma_t of dt_hat/dt = -gamma_t*S1*jerk_des [s^2/rad]; 0: off (the modelled advance)
     reference:
       min_speed_rpm: 600.0  # Lowest reference speed followed [rpm]
       max_speed_rpm: 6000.0  # Highest reference speed followed [rpm]
@@ -141,6 +144,7 @@
     topics: ""  # Comma-separated topics to record; empty: every topic of the graph
     exclude_topics: "/rosout,/parameter_events"  # Comma-separated topics never recorded
     discovery_period_s: 0.2  # How often new topics are looked for [s]
+    max_message_bytes: 65536  # A message longer than this is not recorded (counted on /diagnostics): a flood of oversized messages cannot fill the disk
     split_duration_s: 10.0  # Start a new file of the bag every this many seconds of receive time (as rosbag2's --max-bag-duration); 0: one file
 
 /**/lifecycle_manager:
@@ -155,3 +159,4 @@
     figure: ""  # The paper's figure(s) this scenario reproduces
     settle_time_s: 1.0  # Metrics ignore the first settle_time_s of the run [s]
     controller: "sliding"  # Controller of the run: the sliding surfaces or the PI baseline
+    base: ""  # A file of scenarios/base/ the scenario builds on (its parameters come between defaults.yaml and the scenario's own); empty: none

@@ -157,7 +157,7 @@ def read_bag(path, namespace: str | None = None, topics=None) -> dict[str, Signa
             continue
         codec = codecs.get(topic) or codecs.setdefault(topic, itf.codec(topic))
         try:
-            stamp, values = codec.decode(msg)
+            stamp, values = codec.decode_recorded(msg)
         except itf.InvalidMessage:
             continue
         slot["stamp"].append(stamp)

@@ -56,6 +56,7 @@ from throttle_bags.analysis import diagnostics_summary, longest_run
 from throttle_bags.reader import aligned, read_bag
 from throttle_core.config import load_scenario
 from throttle_core.processors import SpeedReferenceCore
+from throttle_core import registry
 from throttle_core.registry import TOPICS
 from throttle_core.report import table
 from throttle_core.units import rad_s_to_rpm, rpm_to_rad_s
@@ -77,8 +78,9 @@ STEPPER_MOVE = math.radians(10.8)  # 900 deg/s for 12 ms
 class Attacker:
     """An rclpy node on the run's domain that sends what an attacker would."""
 
-    def __init__(self, domain: int, namespace: str = DEFAULT_NAMESPACE):
+    def __init__(self, domain: int, names=None, namespace: str = DEFAULT_NAMESPACE):
         # a process on this machine, discovering as the graph does
+        self.names = names  # the run's nodes: whose subscriptions a publisher waits for
         os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
         self.context = rclpy.context.Context()
         rclpy.init(context=self.context, domain_id=domain)
@@ -104,11 +106,12 @@ class Attacker:
             pub = self.pubs[topic] = self.node.create_publisher(
                 self.codecs[topic].msg_class, topic, itf.topic_qos(topic)
             )
-            # a message sent before discovery matched the graph's subscribers is lost unseen
-            deadline = time.monotonic() + 3.0
-            while pub.get_subscription_count() < 1 and time.monotonic() < deadline:
+            # a message sent before discovery matched the graph's subscribers is lost unseen:
+            # wait for every subscriber the run has on this topic (on a busy machine, seconds)
+            need = len(registry.subscribers(topic, self.names)) if self.names else 1
+            deadline = time.monotonic() + 10.0
+            while pub.get_subscription_count() < need and time.monotonic() < deadline:
                 time.sleep(0.01)
-            time.sleep(0.2)  # the rest of the subscribers (the recorder)
         return self.pubs[topic]
 
     def subscribe(self, topic, callback):
@@ -675,7 +678,7 @@ def run_case(case: Case, folder: Path, seconds: float = 5.0) -> dict:
         if len(logs) == len(runner.plan.processes) and all(log_says(p, "real-time:") for p in logs):
             break
         time.sleep(0.02)
-    att = holder["att"] = Attacker(domain)
+    att = holder["att"] = Attacker(domain, runner.plan.names)
     if case.planner:
         # the attacker is the graph's planner: 3000 rpm, then 8000 rpm 1 s into the run,
         # answering each engine sample with its stamp as the reference node would

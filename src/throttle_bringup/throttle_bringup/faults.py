@@ -189,7 +189,10 @@ def recorder_stop(sig):
     """SIGTERM or SIGKILL the recorder 2 s into a 4 s real-time run (files split every second)."""
 
     def run(folder, grouping):
+        stopped = {}
+
         def stop(runner):
+            stopped["ns"] = time.time_ns()
             os.kill(runner.process("recorder").popen.pid, sig)
 
         result = _runner(
@@ -214,15 +217,22 @@ def recorder_stop(sig):
         listed = yaml.safe_load((Path(folder) / "bag" / "metadata.yaml").read_text())[
             "rosbag2_bagfile_information"
         ]["relative_file_paths"]
-        # stopped 2 s in: 2/0.012 = 167 samples; a SIGKILL may lose the unflushed last second
-        need = 167 - (84 if sig == signal.SIGKILL else 0) - 5
+        # Every sample stamped (real time: the wall clock) more than 0.2 s before the stop (the
+        # recorder's queue on a busy machine) must be in the bag; after a SIGKILL, those before
+        # the last flush (the bag writer flushes every second) and the 0.2 s: 1.2 s before it.
+        stamps = data["engine/ground_truth"].stamp_ns
+        before = stopped["ns"] - int((1.2 if sig == signal.SIGKILL else 0.2) * 1e9)
+        first = int(stamps[0]) if count else before
+        need = max(int((before - first) / 12e6), 0)
+        kept = int(np.sum(stamps <= before))
         reported = any("recorder" in f for f in result.failures)
         return {
             "safe_cmd_ms": math.nan,
             "closed_ms": math.nan,
             "armed": True,
-            "data_lost": f"{count} samples kept, {len(listed)} file(s) listed",
-            "pass": count >= need and reported,
+            "data_lost": f"{count} samples kept ({kept} of the {need} due), "
+            f"{len(listed)} file(s) listed",
+            "pass": kept >= need and need > 80 and reported,
             "note": "the runner reported the stop" if reported else "stop NOT reported",
         }
 

@@ -79,9 +79,14 @@ def plan(
     bag_path: str | None = None,
     storage: str = "mcap",
     realtime: bool = False,
+    extra_files=(),
 ) -> Plan:
-    """The plan of one run; ``roles`` limits the optional roles (default: all)."""
-    files = parameter_files(scenario)
+    """The plan of one run; ``roles`` limits the optional roles (default: all).
+
+    ``extra_files`` are parameter files applied after the scenario's (a
+    controller mode such as ``config/modes/robust.yaml``).
+    """
+    files = parameter_files(scenario) + [Path(f).resolve() for f in extra_files]
     if controller is None:
         controller = _scenario_controller(files)
     present = set(registry.OPTIONAL_ROLES) if roles is None else set(roles)

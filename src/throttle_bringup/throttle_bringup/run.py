@@ -137,6 +137,7 @@ class GraphRunner:
         realtime: bool = False,
         clock_topic: str | None = None,
         domain: int | None = None,
+        extra_files=(),
     ):
         self.scenario = scenario
         self.lockstep = lockstep
@@ -155,6 +156,7 @@ class GraphRunner:
             bag_path=str(self.bag.resolve()),
             storage=storage,
             realtime=realtime,
+            extra_files=extra_files,
         )
         for node, values in (extra_params or {}).items():
             self.plan.overrides.setdefault(node, {}).update(values)
@@ -400,12 +402,20 @@ def main(argv=None) -> int:
     parser.add_argument(
         "--duration", type=float, help="simulated seconds (default: the scenario's)"
     )
+    parser.add_argument(
+        "--params-file",
+        action="append",
+        default=[],
+        type=Path,
+        help="a parameter file applied after the scenario's (repeatable), e.g. "
+        "config/modes/robust.yaml",
+    )
     parser.add_argument("--no-analysis", action="store_true")
     args = parser.parse_args(argv)
     duration = {"engine_plant": {"duration_s": args.duration}} if args.duration is not None else {}
     try:
         # fail fast, with the reason, before any process starts
-        scenario = load_scenario(args.scenario, overrides=duration)
+        scenario = load_scenario(args.scenario, *args.params_file, overrides=duration)
     except (ParameterError, FileNotFoundError, MapError) as exc:
         for line in str(exc).splitlines():
             print(f"error: {line}", file=sys.stderr)
@@ -424,6 +434,7 @@ def main(argv=None) -> int:
         realtime=args.realtime,
         domain=args.domain,
         extra_params=extra,
+        extra_files=args.params_file,
     )
     mode = "real time" if args.no_lockstep else "lock-step"
     print(

@@ -184,14 +184,33 @@ def node_values(raw: dict, node: str) -> dict:
 
 
 def scenario_files(scenario) -> list:
-    """``[defaults.yaml, scenario]``: a scenario file names only what it changes."""
+    """``[defaults.yaml, (base,) scenario]``: a scenario file names only what it changes.
+
+    A scenario whose ``analysis.base`` names a file of ``scenarios/base/``
+    (the test-stand engine, say) builds on it: the base's parameters come
+    between the defaults and the scenario's own, so the facts several
+    scenarios share live in one file.  The list is what a launch file hands
+    every node as ``--params-file``.
+    """
     path = Path(scenario)
     if not path.is_file():
         candidate = config_dir() / "scenarios" / (path.name if path.suffix else f"{path.name}.yaml")
         if not candidate.is_file():
             raise FileNotFoundError(f"no scenario '{scenario}' (looked in {candidate.parent}/)")
         path = candidate
-    return [config_dir() / "defaults.yaml", path]
+    files = [config_dir() / "defaults.yaml", path]
+    try:
+        analysis = (yaml.safe_load(path.read_text()) or {}).get("/**/analysis", {})
+    except (OSError, yaml.YAMLError, AttributeError):
+        return files  # the strict check of the file reports what is wrong with it
+    section = analysis.get("ros__parameters") if isinstance(analysis, dict) else None
+    base = (section or {}).get("base", "")
+    if base:
+        base_path = config_dir() / "scenarios" / "base" / f"{Path(str(base)).stem}.yaml"
+        if not base_path.is_file():
+            raise FileNotFoundError(f"scenario {path.name}: no base '{base}' ({base_path})")
+        files.insert(1, base_path)
+    return files
 
 
 @dataclass
@@ -290,7 +309,8 @@ def load_scenario(
     loaded and validated too, so a broken map stops a run before any process
     starts.
     """
-    files = scenario_files(scenario) + [Path(f) for f in extra_files]
+    own = scenario_files(scenario)
+    files = own + [Path(f) for f in extra_files]
     raw = read_param_files(*files)
     for node, values in (overrides or {}).items():
         raw.setdefault(node, {}).update(values)
@@ -301,4 +321,4 @@ def load_scenario(
         for name in {p["maps_file"] for p in params.values() if "maps_file" in p}:
             EngineMaps.from_file(resolve_path(name))
     sim_time = raw.get("/**", {}).get("use_sim_time", True)
-    return Scenario(Path(files[1]).stem, params, [str(f) for f in files], bool(sim_time))
+    return Scenario(Path(own[-1]).stem, params, [str(f) for f in files], bool(sim_time))

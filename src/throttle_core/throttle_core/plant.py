@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 from . import ops
 from .maps import EngineMaps
+from .sensors import measure
 
 #: Longest throttle-to-torque delay the delay line holds [s].
 MAX_DELAY = 0.3
@@ -258,6 +259,10 @@ class EnginePlant:
             self.mass = xp.maximum(mass, 1e-6)
             self.t += dt
             self.history.push(self.net_torque(self.speed, self.mass))
+
+    def measure(self, truth: dict, noise: dict) -> dict:
+        """Sensor readings: the truth plus Gaussian noise (:func:`.sensors.measure`)."""
+        return measure(truth, noise, self.xp)
 
     def truth(self) -> dict:
         """Noise-free signals at the current instant, named as on ``engine/ground_truth``."""

@@ -30,8 +30,9 @@ from .baseline import PISpeedController
 from .config import load_maps
 from .plant import EnginePlant, LoadProfile
 from .registry import NODES, TOPICS
-from .sensors import FaultInjector, FirstOrderFilter, SensorNoise, invalid_reason, measure
+from .sensors import FaultInjector, FirstOrderFilter, SensorNoise, invalid_reason
 from .surfaces import ManifoldMassSurface, SpeedSurface
+from .teststand import TestStandEngine
 from .timing import ERROR, WARN, Health
 from .units import deg_to_rad, rpm_to_rad_s
 
@@ -145,7 +146,7 @@ class EnginePlantCore(Core):
     def sample(self, t: float) -> tuple[dict, str]:
         """Measurements and truth now (run time ``t``), and what the sensors do with them."""
         truth = self.engine.truth()
-        meas = measure(truth, self.noise.sample(), self.xp)
+        meas = self.engine.measure(truth, self.noise.sample())
         meas, action = self.faults.apply(t, meas)
         truth = {
             **truth,
@@ -223,8 +224,7 @@ def build_engine(p: dict, maps, n=None, truth: dict | None = None):
         n=n,
     )
     if p["engine"] == "teststand":
-        teststand = importlib.import_module("throttle_core.teststand")
-        return teststand.TestStandEngine.from_params(p, n=n, **kwargs)
+        return TestStandEngine.from_params(p, **kwargs)
     return EnginePlant(maps, temperature=p["plant.temperature_k"], **kwargs)
 
 
@@ -375,6 +375,8 @@ class SpeedSurfaceCore(Core):
             switching_gain=rpm_to_rad_s(p["robust.switching_gain_rpm_s"]),
             boundary_layer=rpm_to_rad_s(p["robust.boundary_layer_rpm"]),
             integral_gain=p["robust.integral_gain_1_s2"],
+            inertia_gain=p["robust.inertia_gain"],
+            advance_gain=p["robust.advance_gain"],
         )
 
     def apply(self, changed):
@@ -429,7 +431,11 @@ class SpeedSurfaceCore(Core):
             ):
                 preview = None  # beyond the preview: eq (22) instead, and say so
                 self.short_preview += 1
-        sp = self.surface.update(speed, w_des, a_des, ct_hat, preview)
+        jerk = None
+        if offsets is not None and len(offsets) > 1:
+            # the reference's jerk now, from its preview's first two points
+            jerk = (preview_acc[1] - preview_acc[0]) / (offsets[1] - offsets[0])
+        sp = self.surface.update(speed, w_des, a_des, ct_hat, preview, jerk)
         if limited:
             self.health.report(
                 WARN,

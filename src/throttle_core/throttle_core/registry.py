@@ -178,6 +178,7 @@ TOPICS = {
                 "ct_hat",
                 "switching_nm",
                 "integral_nm",
+                "inertia_hat_kg_m2",
                 "saturated",
                 "reference_limited",
             ),

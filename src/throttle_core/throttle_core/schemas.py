@@ -508,6 +508,22 @@ SPEED_SURFACE = Schema(
             high=1e4,
         ),
         Param(
+            "robust.inertia_gain",
+            0.0,
+            "Inertia estimate: gamma_J of dJ_hat/dt = -gamma_J*S1*wdot_des "
+            "[kg m^2 s/rad^2]; 0: off (the paper's law, J_e fixed)",
+            low=0.0,
+            high=1.0,
+        ),
+        Param(
+            "robust.advance_gain",
+            0.0,
+            "Advance estimate: gamma_t of dt_hat/dt = -gamma_t*S1*jerk_des [s^2/rad]; "
+            "0: off (the modelled advance)",
+            low=0.0,
+            high=1.0,
+        ),
+        Param(
             "reference.min_speed_rpm",
             600.0,
             "Lowest reference speed followed [rpm]",
@@ -765,6 +781,13 @@ ANALYSIS = Schema(
             "sliding",
             "Controller of the run: the sliding surfaces or the PI baseline",
             choices=("sliding", "pi"),
+        ),
+        Param(
+            "base",
+            "",
+            "A file of scenarios/base/ the scenario builds on (its parameters come between "
+            "defaults.yaml and the scenario's own); empty: none",
+            read_only=True,
         ),
     ),
 )

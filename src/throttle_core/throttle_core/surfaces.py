@@ -7,7 +7,7 @@ input of :class:`ManifoldMassSurface`, which drives ``S2 = m_a - m_a_des`` with
 ``dS2/dt = -lambda2*S2`` (eqs 11-18) and inverts the throttle map for the plate
 angle (eq 14).
 
-Beyond the paper, the speed surface has two robust additions, each a
+Beyond the paper, the speed surface has four robust additions, each a
 parameter that is zero (off, the paper's law) by default:
 
 * a switching term ``-J_e*k*sat(S1/phi)`` with a boundary layer ``phi``
@@ -17,10 +17,28 @@ parameter that is zero (off, the paper's law) by default:
 * integral action ``-J_e*k_i*integral(S1)``: it absorbs a constant torque
   error (an unknown load, a ``C_t`` error the adaptation is not running for)
   that would otherwise leave the steady error ``dT/(J_e*lambda1)``.  It holds
-  while the desired torque saturates (anti-windup).
-
-Both surfaces run on either backend of :mod:`throttle_core.ops`.  Their
-result dicts are named as the signals of their state topics.
+  while the desired torque saturates (anti-windup);
+* an inertia estimate ``J_hat`` in place of ``J_e``, identified from the
+  engine's own response, not from the tracking error: the loop's lag at
+  3 Hz puts ``S1`` more than 90 degrees behind the reference's acceleration
+  (a gradient on ``S1*wdot_des`` would drive the estimate the wrong way),
+  while the engine's acceleration follows the torque it was asked for one
+  advance earlier in phase, ``J*dw/dt = T_des(t - t_adv) - T_L``.  Both sides
+  pass the same filters (the speed filter and a 30 ms one against the
+  differentiated noise), and the equation error ``eps = J_hat*a_f -
+  (T_f - T_L)`` drives the normalised gradient ``dJ_hat/dt =
+  -gamma_J*eps*z/(J_hat*(z0^2 + z^2))``, whose instrument ``z`` is the
+  reference's acceleration under the same filters: free of the sensor
+  noise, so the estimate is not biased by it (an instrumental variable;
+  Ljung, "System Identification", 1999, sec. 7.6).  ``z0`` (20 rad/s^2)
+  keeps a steady speed from amplifying the noise.  Projected to
+  ``[0.5, 2]*J_e``, frozen while the torque demand saturates;
+* an advance estimate ``t_hat`` in place of the modelled ``t_adv``: an advance
+  short by ``d`` leaves the torque error ``-J_hat*d*jerk``, which the loop
+  turns into ``S1 = -d*xi``, ``xi`` the modelled loop's response to the
+  reference's jerk (:class:`LoopResponse`); so ``dt_hat/dt =
+  -gamma_t*S1*xi``, correlated with the loop's own lag.  Projected to
+  ``t_adv +/- 30 ms``, frozen while the torque demand saturates.
 """
 
 from __future__ import annotations
@@ -46,6 +64,33 @@ def extrapolate_acceleration(history, n):
     """
     a0, a1, a2 = history
     return a0 + n * (a0 - a1) + 0.5 * n * n * (a0 - 2.0 * a1 + a2)
+
+
+class LoopResponse:
+    """``xi``: the speed loop's response to a torque error, modelled (for the robust estimates).
+
+    ``xi[k+1] = xi[k] + h*(u[k] - lambda1*xi[k-d])``, ``d`` the loop delay in
+    samples (the advance): the first-order loop ``dS1/dt = u - lambda1*S1``,
+    its feedback one loop delay late.  Stable while ``lambda1*delay < pi/2``
+    (10 1/s * 70 ms = 0.7).  Floats or arrays alike.
+    """
+
+    def __init__(self, xp, lambda1, sample_period):
+        self.xp = xp
+        self.lambda1 = float(lambda1)
+        self.h = float(sample_period)
+        self.history: list = []
+        self.value = xp.full(0.0)
+
+    def update(self, u, delay):
+        """One sample with input ``u`` and loop delay ``delay`` [s] (a float); the new ``xi``."""
+        d = max(int(round(delay / self.h)), 0)
+        self.history.append(self.value)
+        if len(self.history) > 64:
+            del self.history[0]
+        late = self.history[-1 - min(d, len(self.history) - 1)]
+        self.value = self.value + self.h * (u - self.lambda1 * late)
+        return self.value
 
 
 class SpeedSurface:
@@ -79,8 +124,18 @@ class SpeedSurface:
     switching_gain : float, rad/s^2; ``k`` of the switching term (0: off)
     boundary_layer : float, rad/s; ``phi``
     integral_gain : float, 1/s^2; ``k_i`` (0: off)
+    inertia_gain : float, kg m^2/s; ``gamma_J`` of the inertia estimate (0: off)
+    advance_gain : float, s^2/rad; ``gamma_t`` of the advance estimate (0: off)
     n : None (one engine, floats) or number of draws
     """
+
+    #: Projection of the inertia estimate, as fractions of the model's ``J_e``.
+    INERTIA_BOUNDS = (0.5, 2.0)
+    #: Projection of the advance estimate around the modelled advance [s].
+    ADVANCE_SPAN = 0.03
+    #: The inertia estimate's noise filter [s] and its normalisation ``z0`` [rad/s^2].
+    IDENT_TIME_CONSTANT = 0.03
+    IDENT_Z0 = 20.0
 
     def __init__(
         self,
@@ -99,6 +154,8 @@ class SpeedSurface:
         switching_gain=0.0,
         boundary_layer=2.0,
         integral_gain=0.0,
+        inertia_gain=0.0,
+        advance_gain=0.0,
         n=None,
     ):
         if advance not in ADVANCE_MODES:
@@ -119,6 +176,8 @@ class SpeedSurface:
             switching_gain=switching_gain,
             boundary_layer=boundary_layer,
             integral_gain=integral_gain,
+            inertia_gain=inertia_gain,
+            advance_gain=advance_gain,
         )
         self.reset()
 
@@ -135,8 +194,10 @@ class SpeedSurface:
         switching_gain,
         boundary_layer,
         integral_gain,
+        inertia_gain=0.0,
+        advance_gain=0.0,
     ):
-        """Set the gains and the model (live); the filter, history and integral carry on."""
+        """Set the gains and the model (live); the filter, history and estimates carry on."""
         if advance not in ADVANCE_MODES:
             raise ValueError(f"advance must be one of {ADVANCE_MODES}, got {advance!r}")
         self.lambda1 = float(lambda1)
@@ -149,22 +210,45 @@ class SpeedSurface:
         self.switching_gain = float(switching_gain)
         self.boundary_layer = float(boundary_layer)
         self.integral_gain = float(integral_gain)
-        if self.integral_gain == 0.0 and hasattr(self, "integral"):
-            self.integral = 0.0 * self.integral
+        self.inertia_gain = float(inertia_gain)
+        self.advance_gain = float(advance_gain)
+        if hasattr(self, "integral"):
+            if self.integral_gain == 0.0:
+                self.integral = 0.0 * self.integral
+            if self.inertia_gain == 0.0:
+                self.inertia_hat = 0.0 * self.inertia_hat + self.inertia
+            if self.advance_gain == 0.0:
+                self.advance_offset = 0.0 * self.advance_offset
 
     def reset(self):
-        """Forget the filter, the acceleration history and the integral."""
+        """Forget the filter, the acceleration history, the integral and the estimates."""
         self._ref_filter.reset()
         self._accel_history = None
         self.integral = self.xp.full(0.0)
+        self.inertia_hat = self.xp.full(self.inertia)
+        self.advance_offset = self.xp.full(0.0)
+        self._xi_advance = LoopResponse(self.xp, self.lambda1, self.sample_period)
+        self._torques: list = []
+        self._last_speed = None
+        tau = self._ref_filter.time_constant
+        self._ident = {
+            name: [FirstOrderFilter(tau, self.sample_period)]
+            + [FirstOrderFilter(self.IDENT_TIME_CONSTANT, self.sample_period)]
+            for name in ("torque", "instrument")
+        }
+        self._ident["accel"] = [FirstOrderFilter(self.IDENT_TIME_CONSTANT, self.sample_period)]
 
     def advance_time(self, speed):
-        """``t_adv(w)`` [s]; 0 when the advance is off."""
+        """``t_adv(w)`` [s] (with the adapted offset); 0 when the advance is off."""
         if self.advance == "none":
             return 0.0 * speed
-        return cycle_delay(speed, self.fuel_delay, self.delay_cycles, self.xp) + self.extra_advance
+        return (
+            cycle_delay(speed, self.fuel_delay, self.delay_cycles, self.xp)
+            + self.extra_advance
+            + self.advance_offset
+        )
 
-    def update(self, speed, speed_des, accel_des, ct_hat, preview=None) -> dict:
+    def update(self, speed, speed_des, accel_des, ct_hat, preview=None, jerk=None) -> dict:
         """One sample of the speed surface.
 
         Parameters
@@ -175,13 +259,14 @@ class SpeedSurface:
         preview : (Table1D of acceleration [rad/s^2] against offset [s]) or None
             The reference's desired acceleration at ``t + offset``; needed in
             ``preview`` mode (without it the surface falls back to eq 22).
+        jerk : the reference's jerk now [rad/s^3], for the advance estimate (None: not adapted)
 
         Returns
         -------
         dict named as ``speed_surface/state``: ``s1_rad_s``, ``accel_used_rad_s2``,
         ``torque_des_nm``, ``mass_des_kg``, ``advance_s``, ``speed_ref_used_rad_s``,
-        ``switching_nm``, ``integral_nm`` and ``saturated`` (the desired torque is
-        outside what the map can give).
+        ``switching_nm``, ``integral_nm``, ``inertia_hat_kg_m2`` and ``saturated``
+        (the desired torque is outside what the map can give).
         """
         xp = self.xp
         ref = self._ref_filter.update(speed_des) if self.filter_reference else speed_des
@@ -197,21 +282,28 @@ class SpeedSurface:
             accel = xp.interp(t_adv, preview)
         else:
             accel = extrapolate_acceleration(self._accel_history, t_adv / self.sample_period)
+        inertia = self.inertia_hat
         switching = 0.0 * s1
         if self.switching_gain > 0.0:
             switching = (
-                -self.inertia * self.switching_gain * xp.clip(s1 / self.boundary_layer, -1.0, 1.0)
+                -inertia * self.switching_gain * xp.clip(s1 / self.boundary_layer, -1.0, 1.0)
             )
-        integral = -self.inertia * self.integral_gain * self.integral
-        torque_des = (
-            self.inertia * (accel - self.lambda1 * s1) + switching + integral + self.load_torque
-        )
+        integral = -inertia * self.integral_gain * self.integral
+        torque_des = inertia * (accel - self.lambda1 * s1) + switching + integral + self.load_torque
         mass_des = self.m.mass_for_torque(speed, torque_des / ct_hat)
         saturated = (mass_des <= self.m.mass_min) | (mass_des >= self.m.mass_max)
+        h = self.sample_period
         if self.integral_gain > 0.0:
             # anti-windup: integrate only while the torque demand is within the map
-            self.integral = xp.where(
-                saturated, self.integral, self.integral + self.sample_period * s1
+            self.integral = xp.where(saturated, self.integral, self.integral + h * s1)
+        loop_delay = xp.to_float(t_adv)  # the loop delay in samples is one number for a batch
+        if self.inertia_gain > 0.0:
+            self._identify_inertia(speed, torque_des, accel_des, loop_delay, saturated)
+        if self.advance_gain > 0.0 and jerk is not None:
+            xi = self._xi_advance.update(jerk, loop_delay)
+            step = xp.where(saturated, 0.0, -self.advance_gain * h * s1 * xi)
+            self.advance_offset = xp.clip(
+                self.advance_offset + step, -self.ADVANCE_SPAN, self.ADVANCE_SPAN
             )
         return {
             "s1_rad_s": s1,
@@ -222,8 +314,33 @@ class SpeedSurface:
             "speed_ref_used_rad_s": ref,
             "switching_nm": switching,
             "integral_nm": integral,
+            "inertia_hat_kg_m2": inertia,
             "saturated": saturated,
         }
+
+    def _identify_inertia(self, speed, torque_des, accel_des, loop_delay, saturated):
+        """One step of the inertia estimate (module docstring): filtered equation error."""
+        xp, h = self.xp, self.sample_period
+        self._torques.append(torque_des)
+        if len(self._torques) > 64:
+            del self._torques[0]
+        d = min(max(int(round(loop_delay / h)), 0), len(self._torques) - 1)
+        delayed = self._torques[-1 - d]
+        last, self._last_speed = self._last_speed, speed
+        if last is None:
+            return
+        f = self._ident
+        accel = f["accel"][0].update((speed - last) / h)  # speed is already the filtered one
+        torque = f["torque"][1].update(f["torque"][0].update(delayed))
+        z = f["instrument"][1].update(f["instrument"][0].update(accel_des))
+        if len(self._torques) <= d + 1:
+            return  # not a full loop delay of history yet
+        eps = self.inertia_hat * accel - (torque - self.load_torque)
+        step = -self.inertia_gain * h * eps * z / (self.inertia_hat * (self.IDENT_Z0**2 + z * z))
+        lo, hi = self.INERTIA_BOUNDS
+        self.inertia_hat = xp.clip(
+            self.inertia_hat + xp.where(saturated, 0.0, step), lo * self.inertia, hi * self.inertia
+        )
 
 
 class ManifoldMassSurface:

@@ -99,6 +99,10 @@ class Codec:
         """``(stamp_ns, values)`` of a received message, or :class:`InvalidMessage`."""
         raise NotImplementedError
 
+    def decode_recorded(self, msg) -> tuple[int, dict]:
+        """As :meth:`decode`, for a message read from a bag (see :class:`SignalsCodec`)."""
+        return self.decode(msg)
+
 
 class SignalsCodec(Codec):
     """A named-signal vector: JointState ``name`` = signals, ``position`` = values."""
@@ -123,6 +127,13 @@ class SignalsCodec(Codec):
             if s not in values:
                 raise InvalidMessage(f"no signal '{s}'")
         return stamp_to_ns(msg.header.stamp), values
+
+    def decode_recorded(self, msg):
+        """A recorded message may come from an older graph with fewer signals: those it has."""
+        names, position = msg.name, msg.position
+        if len(names) != len(position) or len(names) > MAX_ITEMS:
+            raise InvalidMessage(f"{len(names)} names and {len(position)} values")
+        return stamp_to_ns(msg.header.stamp), dict(zip(names, position))
 
 
 class JointCodec(Codec):

@@ -15,7 +15,7 @@
     use_sim_time: true
 /**/recorder:
   ros__parameters:
-    bag_path: /work/main/bags/reference/bag
+    bag_path: /tmp/refbag/bag
     storage: mcap
     use_sim_time: true
 /**/sensor_filters:
