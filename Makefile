@@ -10,7 +10,7 @@ WITH_ENV := . $(VENV)/bin/activate && . install/setup.sh &&
 SOURCES := $(shell find src -name '*.py' -o -name 'package.xml' -o -name 'setup.cfg' 2>/dev/null) \
            $(shell find config -type f 2>/dev/null)
 
-.PHONY: run test simulate figures faults attacks benchmark timing montecarlo lint defaults clean
+.PHONY: run test simulate figures faults attacks benchmark timing robustness calibrate montecarlo lint defaults clean
 
 $(VENV)/.installed: requirements.txt requirements-dev.txt
 	$(PYTHON) -m venv $(VENV)
@@ -58,6 +58,14 @@ benchmark: install/.built
 ## The timing matrix: groupings x realtime option x load, 60 s each (results/timing).
 timing: install/.built
 	$(WITH_ENV) python benchmarks/graph_timing.py
+
+## The robustness map: model error x frequency x controller on the test stand (results/robustness).
+robustness: install/.built
+	$(WITH_ENV) python benchmarks/robustness.py
+
+## Calibrate the advance and the fair PI on the test-stand engine (writes scenarios/base/teststand.yaml).
+calibrate: install/.built
+	$(WITH_ENV) python tools/calibrate_teststand.py all --write
 
 ## 10,000 draws of plant truth (results/montecarlo).
 montecarlo: install/.built

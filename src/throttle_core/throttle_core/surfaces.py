@@ -43,6 +43,8 @@ parameter that is zero (off, the paper's law) by default:
 
 from __future__ import annotations
 
+import math
+
 from . import ops
 from .maps import EngineMaps
 from .plant import cycle_delay
@@ -130,12 +132,18 @@ class SpeedSurface:
     """
 
     #: Projection of the inertia estimate, as fractions of the model's ``J_e``.
-    INERTIA_BOUNDS = (0.5, 2.0)
+    INERTIA_BOUNDS = (0.25, 4.0)
     #: Projection of the advance estimate around the modelled advance [s].
     ADVANCE_SPAN = 0.03
     #: The inertia estimate's noise filter [s] and its normalisation ``z0`` [rad/s^2].
     IDENT_TIME_CONSTANT = 0.03
     IDENT_Z0 = 20.0
+    #: The estimates learn only from references slower than this [Hz]: the engine's torque
+    #: follows rising air on the fuel path and falling air on the air path, about 30 ms apart
+    #: (``python -m throttle_core.teststand``), so the phase from torque to acceleration is
+    #: uncertain by Omega*30 ms, about 50 deg at 4.5 Hz; beyond it the correlations mislead (at
+    #: 5 Hz, ungated, they drove the inertia estimate to its bound and the loop unstable).
+    IDENT_MAX_HZ = 4.5
 
     def __init__(
         self,
@@ -216,7 +224,7 @@ class SpeedSurface:
             if self.integral_gain == 0.0:
                 self.integral = 0.0 * self.integral
             if self.inertia_gain == 0.0:
-                self.inertia_hat = 0.0 * self.inertia_hat + self.inertia
+                self.inertia_ratio = 0.0 * self.inertia_ratio + self.inertia
             if self.advance_gain == 0.0:
                 self.advance_offset = 0.0 * self.advance_offset
 
@@ -225,7 +233,8 @@ class SpeedSurface:
         self._ref_filter.reset()
         self._accel_history = None
         self.integral = self.xp.full(0.0)
-        self.inertia_hat = self.xp.full(self.inertia)
+        # the identified J_e/C_t [kg m^2]: the inertia in the map's torque units
+        self.inertia_ratio = self.xp.full(self.inertia)
         self.advance_offset = self.xp.full(0.0)
         self._xi_advance = LoopResponse(self.xp, self.lambda1, self.sample_period)
         self._torques: list = []
@@ -237,6 +246,9 @@ class SpeedSurface:
             for name in ("torque", "instrument")
         }
         self._ident["accel"] = [FirstOrderFilter(self.IDENT_TIME_CONSTANT, self.sample_period)]
+        self._last_accel = None
+        self._accel_sq = self._jerk_sq = 0.0
+        self._spectrum_pole = math.exp(-self.sample_period / 1.0)
 
     def advance_time(self, speed):
         """``t_adv(w)`` [s] (with the adapted offset); 0 when the advance is off."""
@@ -282,7 +294,11 @@ class SpeedSurface:
             accel = xp.interp(t_adv, preview)
         else:
             accel = extrapolate_acceleration(self._accel_history, t_adv / self.sample_period)
-        inertia = self.inertia_hat
+        # J_hat = (J_e/C_t)_hat * C_t_hat: the dynamics identify the ratio, the C_t estimate
+        # (the load balance) the scale, so an adapting C_t does not drag the inertia along
+        inertia = (
+            self.inertia_ratio * ct_hat if self.inertia_gain > 0.0 else self.inertia + 0.0 * s1
+        )
         switching = 0.0 * s1
         if self.switching_gain > 0.0:
             switching = (
@@ -297,9 +313,12 @@ class SpeedSurface:
             # anti-windup: integrate only while the torque demand is within the map
             self.integral = xp.where(saturated, self.integral, self.integral + h * s1)
         loop_delay = xp.to_float(t_adv)  # the loop delay in samples is one number for a batch
-        if self.inertia_gain > 0.0:
-            self._identify_inertia(speed, torque_des, accel_des, loop_delay, saturated)
-        if self.advance_gain > 0.0 and jerk is not None:
+        slow = self._reference_is_slow(accel_des)
+        if self.inertia_gain > 0.0 and slow:
+            self._identify_inertia(
+                speed, torque_des / ct_hat, accel_des, loop_delay, saturated, ct_hat
+            )
+        if self.advance_gain > 0.0 and jerk is not None and slow:
             xi = self._xi_advance.update(jerk, loop_delay)
             step = xp.where(saturated, 0.0, -self.advance_gain * h * s1 * xi)
             self.advance_offset = xp.clip(
@@ -318,10 +337,33 @@ class SpeedSurface:
             "saturated": saturated,
         }
 
-    def _identify_inertia(self, speed, torque_des, accel_des, loop_delay, saturated):
-        """One step of the inertia estimate (module docstring): filtered equation error."""
+    def _reference_is_slow(self, accel_des) -> bool:
+        """Is the reference's dominant frequency, ``sqrt(<jerk^2>/<accel^2>)``, below the limit?
+
+        Both means first-order over 1 s, from the first sample; one number for a batch (the
+        reference is the same for every draw).
+        """
+        accel = self.xp.to_float(accel_des)
+        last, self._last_accel = self._last_accel, accel
+        if last is None:
+            self._accel_sq = accel * accel
+            return False
+        jerk = (accel - last) / self.sample_period
+        a = self._spectrum_pole
+        self._accel_sq = a * self._accel_sq + (1.0 - a) * accel * accel
+        self._jerk_sq = a * self._jerk_sq + (1.0 - a) * jerk * jerk
+        limit = 2.0 * math.pi * self.IDENT_MAX_HZ
+        return self._jerk_sq < limit * limit * self._accel_sq
+
+    def _identify_inertia(self, speed, torque_map, accel_des, loop_delay, saturated, ct_hat):
+        """One step of the inertia estimate (module docstring): filtered equation error.
+
+        In the map's torque units: the engine makes ``C_t*T_map``, so ``J*dw/dt = C_t*T_map -
+        T_L`` and the regression of the acceleration on ``T_map - T_L/C_t_hat`` identifies
+        ``J/C_t``, whatever the C_t estimate is doing meanwhile.
+        """
         xp, h = self.xp, self.sample_period
-        self._torques.append(torque_des)
+        self._torques.append(torque_map)
         if len(self._torques) > 64:
             del self._torques[0]
         d = min(max(int(round(loop_delay / h)), 0), len(self._torques) - 1)
@@ -335,11 +377,12 @@ class SpeedSurface:
         z = f["instrument"][1].update(f["instrument"][0].update(accel_des))
         if len(self._torques) <= d + 1:
             return  # not a full loop delay of history yet
-        eps = self.inertia_hat * accel - (torque - self.load_torque)
-        step = -self.inertia_gain * h * eps * z / (self.inertia_hat * (self.IDENT_Z0**2 + z * z))
+        r = self.inertia_ratio
+        eps = r * accel - (torque - self.load_torque / ct_hat)
+        step = -self.inertia_gain * h * eps * z / (r * (self.IDENT_Z0**2 + z * z))
         lo, hi = self.INERTIA_BOUNDS
-        self.inertia_hat = xp.clip(
-            self.inertia_hat + xp.where(saturated, 0.0, step), lo * self.inertia, hi * self.inertia
+        self.inertia_ratio = xp.clip(
+            r + xp.where(saturated, 0.0, step), lo * self.inertia, hi * self.inertia
         )
 
 

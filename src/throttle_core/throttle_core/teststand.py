@@ -57,7 +57,9 @@ the controller is not told any of them.
   controller computes is off while the manifold temperature moves.
 * **Stepper**: asked to move faster than ``teststand.step_loss_rate_deg_s``
   in a sample, it loses half of the steps beyond that; the plate then lags
-  the step count until it is driven against a stop, which re-homes it.
+  the step count until it is driven against a stop, which re-homes it (a
+  command of the closed stop always closes the plate: the driver overdrives
+  into the stop).
 
 ``teststand.model_error_seed`` (not 0) scatters the volumetric efficiency
 (2 % sigma), the friction (5 %) and the indicated efficiency (2 %), as
@@ -100,6 +102,8 @@ TIMER_S = 0.5e-6  # 2 MHz capture timer
 
 class TestStandSpec:
     """The test stand's physical constants (SI); see the module docstring for the sources."""
+
+    __test__ = False  # not a pytest test class
 
     def __init__(self, scatter_seed: int = 0):
         self.p_ambient = P_STANDARD
@@ -144,6 +148,8 @@ class TestStandEngine:
     default.  Beside them: ``speed_noise_rpm``, ``step_loss_rate`` [rad/s],
     ``scatter_seed`` and ``seed`` (the sensors' random edges).
     """
+
+    __test__ = False  # not a pytest test class
 
     def __init__(
         self,
@@ -423,6 +429,11 @@ class TestStandEngine:
             lost = math.floor(lost / self.step_rad) * self.step_rad
             self.lost += math.copysign(lost, move)
         self._last_command = command
+        if command <= lo + 1e-9:
+            # asked for the closed stop, the driver overdrives into it: whatever steps were lost,
+            # the plate closes and the count re-homes (a plate left open by lost steps would
+            # otherwise stay open while the count says closed)
+            self.lost = 0.0
         target = command - self.lost
         if target < lo:  # driven against the closed stop: the count re-homes there
             self.lost = command - lo

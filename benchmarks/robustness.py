@@ -1,0 +1,212 @@
+#!/usr/bin/env python3
+"""Robustness map: model error x frequency, for the paper's laws, the robust additions, the fair PI.
+
+``python benchmarks/robustness.py [--seeds 2] [--workers N] [--tiny] [--out results/robustness]``
+
+Every cell is one controller on the test-stand engine with one error more
+than the test stand already has (its own maps, delays and sensors; inertia
+0.38 against the controller's 0.35 kg m^2), one factor at a time:
+
+* ``J_e`` -30 / +30 % of the controller's 0.35 kg m^2 (0.245, 0.455);
+* delay -10 / +10 ms (the ECU's fuel latency 0 and 20 ms, nominal 10);
+* load -10 / +10 N m (57.7, 77.7 against the controller's 67.7);
+* ``C_t`` and ``MAX`` -50 / +50 % (the paper's parametric uncertainty);
+* speed-sensor noise 40 rpm peak (twice the paper's 20 rpm);
+
+against a +/-100 rpm sine about 3000 rpm at 1, 2 and 3 Hz and +/-50 rpm at
+4 and 5 Hz (the torque budget: ``J_e*A*Omega`` at 5 Hz, 50 rpm is 58 N m).
+Runs last 15 s; errors count from 5 s (the adaptations have settled).  Each
+(cell, seed) is one offline run on a process pool.  Writes ``robustness.json``,
+``robustness.md`` (the README's table: per controller, the worst peak over the
+seeds in every cell and the cells under 20 rpm) and ``robustness.png`` (the
+heat maps).
+"""
+
+import argparse
+import json
+import multiprocessing
+import os
+import sys
+import time
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from throttle_core.config import config_dir, load_scenario  # noqa: E402
+from throttle_core.metrics import tracking_error  # noqa: E402
+from throttle_core.simulator import simulate  # noqa: E402
+
+SCENARIO = "fig11_experiment_3hz"
+LIMIT_RPM = 20.0
+ROBUST = str(config_dir() / "modes" / "robust.yaml")
+#: label -> engine_plant overrides (one model error each)
+ERRORS = {
+    "test stand as is": {},
+    "J_e -30 %": {"plant.inertia_kg_m2": 0.245},
+    "J_e +30 %": {"plant.inertia_kg_m2": 0.455},
+    "delay -10 ms": {"plant.fuel_delay_s": 0.0},
+    "delay +10 ms": {"plant.fuel_delay_s": 0.02},
+    "load -10 N m": {"load.torque_nm": 57.7},
+    "load +10 N m": {"load.torque_nm": 77.7},
+    "C_t -50 %": {"plant.ct": 0.5},
+    "C_t +50 %": {"plant.ct": 1.5},
+    "MAX -50 %": {"plant.max_kg_s": 0.09},
+    "MAX +50 %": {"plant.max_kg_s": 0.27},
+    "noise 40 rpm": {"teststand.speed_noise_rpm": 40.0},
+}
+#: frequency [Hz] -> amplitude [rpm]
+FREQUENCIES = {1.0: 100.0, 2.0: 100.0, 3.0: 100.0, 4.0: 50.0, 5.0: 50.0}
+#: label -> (controller, extra parameter files)
+CONTROLLERS = {
+    "paper laws": ("sliding", ()),
+    "robust additions": ("sliding", (ROBUST,)),
+    "fair PI": ("pi", ()),
+}
+
+
+def run_cell(job):
+    """One run: ``(controller label, error label, frequency, seed, duration, settle)`` -> errors."""
+    ctl, error, freq, seed, duration, settle = job
+    controller, files = CONTROLLERS[ctl]
+    plant = {**ERRORS[error], "seed": seed, "duration_s": duration}
+    scenario = load_scenario(
+        SCENARIO,
+        *files,
+        overrides={
+            "engine_plant": plant,
+            "speed_reference": {"frequency_hz": freq, "amplitude_rpm": FREQUENCIES[freq]},
+            "analysis": {"settle_time_s": settle},
+        },
+    )
+    run = simulate(
+        scenario,
+        controller=controller,
+        record=("engine/ground_truth:speed_rad_s", "speed_reference:speed_rad_s"),
+    )
+    err = tracking_error(run.t, run.speed, run.speed_des, settle)
+    rms, peak = float(err["rms_rpm"]), float(err["peak_rpm"])
+    return (rms if np.isfinite(rms) else 1e9), (peak if np.isfinite(peak) else 1e9)
+
+
+def sweep(seeds: int, duration: float, settle: float, workers: int, errors=None, freqs=None):
+    """Every (controller, error, frequency): worst peak and median RMS over the seeds."""
+    errors = errors or list(ERRORS)
+    freqs = freqs or list(FREQUENCIES)
+    keys = [(c, e, f) for c in CONTROLLERS for e in errors for f in freqs]
+    jobs = [(*k, s, duration, settle) for k in keys for s in range(1, seeds + 1)]
+    with multiprocessing.Pool(workers) as pool:
+        out = pool.map(run_cell, jobs, chunksize=2)
+    cells = {}
+    for i, key in enumerate(keys):
+        got = np.array(out[i * seeds : (i + 1) * seeds])
+        cells[key] = {"rms_rpm": float(np.median(got[:, 0])), "peak_rpm": float(got[:, 1].max())}
+    return errors, freqs, cells
+
+
+def markdown(errors, freqs, cells, meta) -> str:
+    """Per controller: worst peak [rpm] per cell, and how many cells stay under 20 rpm."""
+    lines = [
+        f"Worst peak error [rpm] over {meta['seeds']} seed(s), {meta['duration']:g} s runs "
+        f"counted from {meta['settle']:g} s, test-stand engine plus the error of the row; "
+        f"**bold**: under {LIMIT_RPM:g} rpm ({meta['wall_s']:.0f} s on {meta['workers']} "
+        "workers).",
+        "",
+    ]
+    head = " | ".join(f"{f:g} Hz +/-{FREQUENCIES[f]:g}" for f in freqs)
+    for ctl in CONTROLLERS:
+        inside = sum(cells[(ctl, e, f)]["peak_rpm"] < LIMIT_RPM for e in errors for f in freqs)
+        lines += [
+            f"{ctl}: {inside} of {len(errors) * len(freqs)} cells under {LIMIT_RPM:g} rpm",
+            "",
+            f"| model error | {head} |",
+            "|---|" + "---|" * len(freqs),
+        ]
+        for e in errors:
+            row = []
+            for f in freqs:
+                peak = cells[(ctl, e, f)]["peak_rpm"]
+                text = f"{peak:.0f}" if peak < 1e4 else "unstable"
+                row.append(f"**{text}**" if peak < LIMIT_RPM else text)
+            lines.append(f"| {e} | " + " | ".join(row) + " |")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def plot(errors, freqs, cells, path: Path):
+    """One heat map per controller: log peak error, the 20 rpm contour marked."""
+    fig, axes = plt.subplots(1, len(CONTROLLERS), figsize=(4.2 * len(CONTROLLERS), 5.2))
+    for ax, ctl in zip(np.atleast_1d(axes), CONTROLLERS):
+        grid = np.array([[cells[(ctl, e, f)]["peak_rpm"] for f in freqs] for e in errors])
+        image = ax.imshow(
+            np.log10(np.clip(grid, 1.0, 1000.0)), cmap="RdYlGn_r", vmin=0.5, vmax=2.5, aspect="auto"
+        )
+        for i in range(len(errors)):
+            for j in range(len(freqs)):
+                value = grid[i, j]
+                ax.text(
+                    j,
+                    i,
+                    f"{value:.0f}" if value < 1e4 else "x",
+                    ha="center",
+                    va="center",
+                    fontsize=7,
+                    fontweight="bold" if value < LIMIT_RPM else "normal",
+                )
+        ax.set_xticks(range(len(freqs)), [f"{f:g} Hz" for f in freqs])
+        ax.set_yticks(range(len(errors)), errors, fontsize=8)
+        ax.set_title(f"{ctl}: worst peak [rpm]", fontsize=10)
+    fig.colorbar(image, ax=axes, shrink=0.7, label="log10 peak error [rpm]")
+    fig.savefig(path, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+
+
+def main(argv=None) -> int:
+    """Run the sweep; write the table, the JSON and the heat maps."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=2)
+    parser.add_argument("--workers", type=int, default=os.cpu_count())
+    parser.add_argument("--out", type=Path, default=Path("results") / "robustness")
+    parser.add_argument("--tiny", action="store_true", help="a few cells, short runs (tests)")
+    args = parser.parse_args(argv)
+    if args.tiny:
+        seeds, duration, settle = 1, 6.0, 3.0
+        errors, freqs = ["test stand as is", "J_e +30 %"], [1.0, 3.0]
+    else:
+        seeds, duration, settle = args.seeds, 15.0, 5.0
+        errors, freqs = None, None
+    start = time.monotonic()
+    errors, freqs, cells = sweep(seeds, duration, settle, args.workers, errors, freqs)
+    meta = {
+        "seeds": seeds,
+        "duration": duration,
+        "settle": settle,
+        "workers": args.workers,
+        "wall_s": time.monotonic() - start,
+    }
+    args.out.mkdir(parents=True, exist_ok=True)
+    text = markdown(errors, freqs, cells, meta)
+    (args.out / "robustness.md").write_text(text + "\n")
+    (args.out / "robustness.json").write_text(
+        json.dumps(
+            {
+                "meta": meta,
+                "cells": [
+                    {"controller": c, "error": e, "frequency_hz": f, **v}
+                    for (c, e, f), v in cells.items()
+                ],
+            },
+            indent=2,
+        )
+        + "\n"
+    )
+    plot(errors, freqs, cells, args.out / "robustness.png")
+    print(text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
