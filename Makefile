@@ -1,6 +1,7 @@
 # The two commands of the README: `make run` and `make test`.  Each sets up what it needs on a
 # fresh machine (a virtual environment in .venv with the pinned requirements, a colcon build of
 # src/ into install/) and skips the set-up when nothing changed.
+SHELL := /bin/bash
 PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
@@ -10,7 +11,7 @@ WITH_ENV := . $(VENV)/bin/activate && . install/setup.sh &&
 SOURCES := $(shell find src -name '*.py' -o -name 'package.xml' -o -name 'setup.cfg' 2>/dev/null) \
            $(shell find config -type f 2>/dev/null)
 
-.PHONY: run test simulate figures faults attacks benchmark timing robustness calibrate montecarlo lint defaults clean
+.PHONY: run test simulate figures faults attacks benchmark timing robustness calibrate montecarlo readme lint defaults clean
 
 $(VENV)/.installed: requirements.txt requirements-dev.txt
 	$(PYTHON) -m venv $(VENV)
@@ -26,8 +27,10 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 
 ## The default scenario through the real node graph (lock-step, its own DDS domain), recorded to
 ## a bag under bags/, then its error table, metrics.json and figure computed from the bag.
+## What it prints is also kept in results/make-run.txt (the README's quick start shows it).
 run: install/.built
-	$(WITH_ENV) python -m throttle_bringup.run $(SCENARIO)
+	mkdir -p results
+	set -o pipefail; $(WITH_ENV) python -m throttle_bringup.run $(SCENARIO) | tee results/make-run.txt
 
 ## The test suite.
 test: install/.built
@@ -38,7 +41,10 @@ simulate: install/.built
 	$(WITH_ENV) python -m throttle_core.run_scenario $(SCENARIO) --pi
 
 ## The paper's fourteen figures and report.md through the graph, into results/paper.
+## Also the test-stand engine's model-error report, results/teststand.txt.
 figures: install/.built
+	mkdir -p results
+	$(WITH_ENV) python -m throttle_core.teststand > results/teststand.txt
 	$(WITH_ENV) python -m throttle_bringup.paper --out results/paper
 
 ## The fault campaign, both groupings, into results/faults (the README's table).
@@ -73,6 +79,10 @@ montecarlo: install/.built
 
 lint: $(VENV)/.installed
 	$(VENV)/bin/ruff check .
+
+## Paste the last outputs of the commands above into the README (tools/update_readme.py).
+readme: $(VENV)/.installed
+	$(PY) tools/update_readme.py
 
 ## Regenerate config/defaults.yaml from the schemas.
 defaults: $(VENV)/.installed

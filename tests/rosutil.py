@@ -1,5 +1,6 @@
 """Helpers for tests that run rclpy: isolated contexts, spinning until a condition."""
 
+import collections
 import itertools
 import os
 import time
@@ -7,13 +8,24 @@ import time
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 
+from throttle_bringup.run import choose_domain
+
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-# Each context gets its own DDS domain, so tests (and parallel CI jobs) never hear each other.
-_DOMAINS = itertools.count(120 + (os.getpid() % 40) * 2)
+# Each context and graph gets a DDS domain nobody else on this machine uses (the runner's
+# choose_domain: a lock file per domain, and discovery ports checked free), so tests, parallel
+# CI jobs and other runs never hear each other.  The last few leases are kept: a test holds
+# at most three graphs at once.
+_CURSOR = itertools.count(os.getpid())
+_LEASES: collections.deque = collections.deque()
+_KEEP = 6
 
 
 def new_domain() -> int:
-    return next(_DOMAINS) % 230
+    domain, lock = choose_domain(start=next(_CURSOR))
+    _LEASES.append(lock)
+    while len(_LEASES) > _KEEP:
+        _LEASES.popleft().close()
+    return domain
 
 
 class Ros:

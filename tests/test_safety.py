@@ -9,7 +9,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings, strategies as st
+from hypothesis import HealthCheck, example, given, settings, strategies as st
 
 from throttle_bringup.faults import run_campaign
 from throttle_core.config import load_scenario
@@ -50,7 +50,7 @@ def test_fast_fault_cases(tmp_path):
 
 values = st.one_of(
     st.floats(allow_nan=True, allow_infinity=True, width=64),
-    st.sampled_from([0.0, -1.0, 1e-300, 1e300, -1e300, 314.0, 0.003, 48000.0]),
+    st.sampled_from([0.0, -1.0, 1e-300, 5e-324, 1e300, -1e300, 314.0, 0.003, 0.18, 48000.0]),
 )
 FUZZ = settings(
     max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
@@ -114,9 +114,12 @@ def test_fuzz_speed_surface(cores, filtered, w_des, a_des, ct):
 @given(
     filtered=st.lists(values, min_size=5, max_size=5), mass_des=values, plate=values, max_hat=values
 )
+# once found: a denormal MAX estimate made TC's divisor 0 (ZeroDivisionError on scalars)
+@example(filtered=[0.0, 0.0, 93512.0, 0.0, 0.0], mass_des=0.0, plate=0.0, max_hat=5e-324)
 def test_fuzz_manifold_surface_never_commands_unsafe(cores, filtered, mass_des, plate, max_hat):
     """Any inputs: no exception, the command stays between the plate stops, and after any
-    non-finite input the plate only moves towards the safe angle (never opens)."""
+    non-finite input, or a MAX estimate outside the adaptation's bounds (0.3-2 x 0.18 kg/s;
+    5e-324 once divided by zero), the plate only moves towards the safe angle (never opens)."""
     core = cores["manifold"]
     core.activate()
     before = core.stepper.angle
@@ -137,7 +140,10 @@ def test_fuzz_manifold_surface_never_commands_unsafe(cores, filtered, mass_des, 
     )
     command = out["throttle/command"]["plate_rad"]
     assert SAFE - 1e-12 <= command <= OPEN + 1e-12
-    if not all(math.isfinite(v) for v in [*filtered, mass_des, plate, max_hat]):
+    lo, hi = core.max_bounds
+    if not all(math.isfinite(v) for v in [*filtered, mass_des, plate, max_hat]) or not (
+        lo <= max_hat <= hi
+    ):
         assert command <= before + 1e-12
         assert not core.supervisor.enabled
 

@@ -736,7 +736,8 @@ def run_case(case: Case, folder: Path, seconds: float = 5.0, late_allowed: int =
 
 
 # ---------------------------------------------------- outside the graph: the runner, a node
-def _node_processes(domain: int) -> list[int]:
+def node_processes(domain: int) -> list[int]:
+    """Pids of the node processes (``--ros-args`` in their command line) on ``domain``."""
     pids = []
     for proc in Path("/proc").iterdir():
         if not proc.name.isdigit():
@@ -792,7 +793,7 @@ def runner_signals(kind: str) -> dict:
         proc.kill()
         out, err = proc.communicate()
     time.sleep(3.0)  # children get SIGTERM from PR_SET_PDEATHSIG, then stop
-    orphans = _node_processes(domain)
+    orphans = node_processes(domain)
     for pid in orphans:
         os.kill(pid, signal.SIGKILL)
     traceback = "Traceback" in err

@@ -6,8 +6,10 @@ Each scenario of :data:`PAPER` runs through the node graph in lock-step
 (``--offline``: through the offline simulator, written as a bag with the
 graph's topics), is read back from its bag, and gives its figure(s) and
 metrics; the PI baseline runs the same scenario offline.  ``report.md``
-sets the paper's claim beside the measured numbers.  A progress bar shows the
-scenarios as they run.
+sets the paper's claim beside the measured numbers and, for a full run, a
+claim-by-claim verdict (:func:`claims`: offline over five seeds, the paper's
+laws and the robust additions on the test-stand engine).  A progress bar
+shows the scenarios as they run.
 """
 
 from __future__ import annotations
@@ -22,13 +24,14 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
 from tqdm import tqdm  # noqa: E402
 
 from throttle_bags.analysis import run_metrics  # noqa: E402
 from throttle_bags.figures import plot_run  # noqa: E402
 from throttle_bags.offline_bag import write_offline_bag  # noqa: E402
 from throttle_bags.reader import aligned, read_bag  # noqa: E402
-from throttle_core.config import load_scenario  # noqa: E402
+from throttle_core.config import config_dir, load_scenario  # noqa: E402
 from throttle_core.metrics import tracking_error  # noqa: E402
 from throttle_core.simulator import simulate  # noqa: E402
 
@@ -48,7 +51,8 @@ PAPER = {
     "fig09_experiment_1hz": ("9", "experiment: 1 Hz tracked within 20 rpm"),
     "fig10_experiment_2hz": ("10", "experiment: 2 Hz tracked within 20 rpm"),
     "fig11_experiment_3hz": ("11", "experiment: 3 Hz tracked within 20 rpm"),
-    "fig12_experiment_step": ("12", "experiment: step tracked within 20 rpm"),
+    "fig12_experiment_step": ("12", "experiment: step tracked"),
+    "fig12_experiment_sharp_step": ("12 (sharp)", "(not in the paper) the step without a blend"),
     "fig13_14_experiment_adapt_original": (
         "13, 14",
         "experiment, 50 % errors: original laws stable",
@@ -92,7 +96,9 @@ def run_scenario(name: str, folder: Path, offline: bool, env=None):
     return aligned(read_bag(bag), scenario), scenario
 
 
-def generate(out: Path, names=None, offline: bool = False, env=None) -> dict:
+def generate(
+    out: Path, names=None, offline: bool = False, env=None, with_claims: bool = False
+) -> dict:
     """Run the scenarios, write the figures, metrics.json and report.md into ``out``."""
     out.mkdir(parents=True, exist_ok=True)
     names = list(names or PAPER)
@@ -136,8 +142,136 @@ def generate(out: Path, names=None, offline: bool = False, env=None) -> dict:
             out / "fig14.png",
         )
     (out / "metrics.json").write_text(json.dumps(rows, indent=2, default=float) + "\n")
-    (out / "report.md").write_text(report(rows, "offline simulator" if offline else "node graph"))
+    text = report(rows, "offline simulator" if offline else "node graph")
+    if with_claims:
+        verdicts = claims()
+        (out / "claims.json").write_text(json.dumps(verdicts, indent=2) + "\n")
+        text += "\n## Claim by claim\n\n" + claims_markdown(verdicts)
+    (out / "report.md").write_text(text)
     return {"rows": rows, "out": out}
+
+
+ROBUST = config_dir() / "modes" / "robust.yaml"
+LIMIT_RPM = 20.0
+
+
+def _errors(name, seeds, robust=False, controller=None, settle=None):
+    """Per-seed RMS and peak [rpm] (offline, one engine per run) and the runs' estimates."""
+    out = []
+    for seed in seeds:
+        files = [ROBUST] if robust else []
+        over = {"engine_plant": {"seed": seed}}
+        sc = load_scenario(name, *files, overrides=over)
+        run = simulate(sc, controller=controller)
+        err = tracking_error(run.t, run.speed, run.speed_des, settle or sc.settle_time)
+        out.append((float(err["rms_rpm"]), float(err["peak_rpm"]), run))
+    return out
+
+
+def _span(values) -> str:
+    return f"{min(values):.1f}-{max(values):.1f}" if len(values) > 1 else f"{values[0]:.1f}"
+
+
+def claims(seeds=(1, 2, 3, 4, 5)) -> list[dict]:
+    """The paper's claims, one by one, measured (offline, one engine per run, ``seeds``)."""
+    rows = []
+
+    def verdict(ok):
+        return "reproduced" if ok else "NOT reproduced"
+
+    one = _errors("fig01_sim_sine_1hz", seeds[:1])[0]
+    step = _errors("fig02_sim_step", seeds[:1])[0]
+    rows.append(
+        {
+            "claim": "Figs 1-2 (simulation, no delay, no model error): very good tracking",
+            "measured": f"1 Hz sine RMS {one[0]:.2f} rpm; step peak {step[1]:.2f} rpm",
+            "verdict": verdict(one[0] < 1.0 and step[1] < 5.0),
+        }
+    )
+    plain = _errors("fig03_sim_delay_no_advance", seeds[:1])[0]
+    adv = _errors("fig04_sim_delay_advance", seeds[:1])[0]
+    rows.append(
+        {
+            "claim": "Figs 3-4: with the 70 ms delay the plain law lags and overshoots; the "
+            "time advance removes it",
+            "measured": f"RMS {plain[0]:.2f} rpm without advance, {adv[0]:.2f} with eq (22)",
+            "verdict": verdict(plain[0] > 10.0 * adv[0]),
+        }
+    )
+    for name, label in (
+        ("fig05_06_sim_adapt_original", "original"),
+        ("fig07_08_sim_adapt_modified", "modified"),
+    ):
+        run = _errors(name, seeds[:1])[0][2]
+        sc = load_scenario(name)
+        ct = (
+            run.signal("adaptation/estimates", "ct_hat")[-1] / sc.params["engine_plant"]["plant.ct"]
+        )
+        mx = (
+            run.signal("adaptation/estimates", "max_hat_kg_s")[-1]
+            / sc.params["engine_plant"]["plant.max_kg_s"]
+        )
+        rows.append(
+            {
+                "claim": f"Figs {'5-6' if label == 'original' else '7-8'} (simulation): the "
+                f"{label} laws adapt C_t and MAX",
+                "measured": f"final C_t_hat/C_t {ct:.3f}, MAX_hat/MAX {mx:.3f}",
+                "verdict": verdict(abs(ct - 1.0) < 0.03 and abs(mx - 1.0) < 0.03),
+            }
+        )
+    for name, hz in (
+        ("fig09_experiment_1hz", 1),
+        ("fig10_experiment_2hz", 2),
+        ("fig11_experiment_3hz", 3),
+    ):
+        for robust in (False, True):
+            got = _errors(name, seeds, robust)
+            peaks, rms = [g[1] for g in got], [g[0] for g in got]
+            mode = "robust additions" if robust else "the paper's laws"
+            rows.append(
+                {
+                    "claim": f"Fig. {8 + hz} (test stand, {mode}): {hz} Hz within 20 rpm",
+                    "measured": f"peak {_span(peaks)} rpm, RMS {_span(rms)} rpm "
+                    f"over {len(seeds)} seeds",
+                    "verdict": verdict(max(peaks) < LIMIT_RPM),
+                }
+            )
+    smooth = _errors("fig12_experiment_step", seeds[:1], settle=2.5)[0]
+    sharp = _errors("fig12_experiment_sharp_step", seeds[:1], settle=2.5)[0]
+    rows.append(
+        {
+            "claim": "Fig. 12 (test stand): the step is tracked",
+            "measured": f"peak error 0.7 s after the step's end: {smooth[1]:.1f} rpm (0.3 s "
+            f"blend), {sharp[1]:.1f} rpm (sharp step, through the reference guard)",
+            "verdict": verdict(smooth[1] < LIMIT_RPM and sharp[1] < LIMIT_RPM),
+        }
+    )
+    laws = {}
+    for law in ("original", "modified"):
+        got = _errors(f"fig13_14_experiment_adapt_{law}", seeds)
+        ct = [
+            np.std(g[2].signal("adaptation/estimates", "ct_hat")[g[2].t >= 5.0]) / 1.5 for g in got
+        ]
+        laws[law] = (np.median([g[0] for g in got]), np.median(ct))
+    better = laws["modified"][0] < laws["original"][0] and laws["modified"][1] < laws["original"][1]
+    rows.append(
+        {
+            "claim": "Figs 13-14 (test stand, C_t and MAX +50 %): the modified laws are better, "
+            "especially for C_t",
+            "measured": f"median RMS {laws['modified'][0]:.2f} (modified) against "
+            f"{laws['original'][0]:.2f} rpm (original); C_t_hat spread after 5 s "
+            f"{100 * laws['modified'][1]:.2f} % against {100 * laws['original'][1]:.2f} %",
+            "verdict": verdict(better),
+        }
+    )
+    return rows
+
+
+def claims_markdown(rows) -> str:
+    """The claims table."""
+    lines = ["| the paper says | measured here | verdict |", "|---|---|---|"]
+    lines += [f"| {r['claim']} | {r['measured']} | {r['verdict']} |" for r in rows]
+    return "\n".join(lines) + "\n"
 
 
 def report(rows, source: str) -> str:
@@ -174,7 +308,7 @@ def main(argv=None) -> int:
     )
     args = parser.parse_args(argv)
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    result = generate(args.out, args.scenarios, args.offline)
+    result = generate(args.out, args.scenarios, args.offline, with_claims=not args.scenarios)
     print((result["out"] / "report.md").read_text())
     print(f"figures and report in {result['out']}")
     return 0

@@ -35,6 +35,7 @@ import fcntl
 import os
 import shutil
 import signal
+import socket
 import subprocess
 import sys
 import tempfile
@@ -58,11 +59,34 @@ DOMAIN_RANGE = range(110, 230)
 _PR_SET_PDEATHSIG = 1
 
 
-def choose_domain() -> tuple[int, object]:
-    """A ROS domain no other run of this machine holds: (id, lock to keep while it runs)."""
+def domain_in_use(domain: int) -> bool:
+    """Whether a DDS participant of this host (any run, any vendor) is on ``domain``.
+
+    RTPS' default port mapping (DDSI-RTPS 2.x, 9.6.1.1: PB 7400, DG 250, PG 2,
+    d1 10) gives participant ``i`` of domain ``d`` the unicast discovery port
+    7400 + 250 d + 10 + 2 i; a port of that series that cannot be bound is held.
+    """
+    base = 7400 + 250 * domain + 10
+    for participant in range(120):  # (DG - d1) / PG ids fit between two domains
+        probe = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        try:
+            probe.bind(("0.0.0.0", base + 2 * participant))
+        except OSError:
+            return True
+        finally:
+            probe.close()
+    return False
+
+
+def choose_domain(start: int | None = None) -> tuple[int, object]:
+    """A ROS domain nobody on this machine uses: (id, lock to keep while it runs).
+
+    Runs of this project hold a lock file per domain; a domain whose discovery
+    ports are held (:func:`domain_in_use`: someone else's ROS or DDS) is skipped.
+    """
     folder = Path(tempfile.gettempdir()) / "throttle_domains"
     folder.mkdir(exist_ok=True)
-    start = os.getpid() % len(DOMAIN_RANGE)
+    start = os.getpid() if start is None else start
     for i in range(len(DOMAIN_RANGE)):
         domain = DOMAIN_RANGE[(start + i) % len(DOMAIN_RANGE)]
         handle = open(folder / f"{domain}.lock", "w")
@@ -71,8 +95,11 @@ def choose_domain() -> tuple[int, object]:
         except OSError:
             handle.close()
             continue
+        if domain_in_use(domain):
+            handle.close()
+            continue
         return domain, handle
-    raise RuntimeError("no free ROS domain id in 110-229")
+    raise RuntimeError(f"no free ROS domain id in {DOMAIN_RANGE.start}-{DOMAIN_RANGE.stop - 1}")
 
 
 def _die_with_parent():

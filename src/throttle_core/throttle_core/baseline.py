@@ -14,8 +14,11 @@ does; without the advance it arrives late, out of phase at 2-3 Hz.
 Anti-windup by conditional integration: the integrator stops while the output
 is saturated and the error would drive it further.
 
-Gains come from ``tools/tune_pi_baseline.py`` (a grid search on the same
-scenarios as the sliding controller).  Works on both backends.
+On the test-stand engine its gains and feedforward advance come from
+``tools/calibrate_teststand.py`` (a grid search on the same scenarios as the
+sliding controller, written into ``scenarios/base/teststand.yaml``); the
+schema's defaults are those of an earlier search on the maps engine, without
+feedforward.  Works on both backends.
 """
 
 from __future__ import annotations

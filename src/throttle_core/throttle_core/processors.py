@@ -576,7 +576,12 @@ class ManifoldSurfaceCore(_ActuatorCore):
         valid = xp.all_finite(
             *f.values(), *inputs["speed_surface/state"].values(), plate_meas, max_hat
         ) & (max_hat > 0.0)
-        valid = bool(valid) if self.n is None else bool(np.all(valid))
+        if self.n is None:
+            # as the speed surface does with C_t: an estimate outside the projection's bounds
+            # (a hostile or broken source; 5e-324 would make TC's divisor 0) is no estimate
+            valid = bool(valid) and _in_bounds(max_hat, self.max_bounds)
+        else:
+            valid = bool(np.all(valid))
         out = nan_signals("manifold_surface/state")
         if valid:
             mf = self.surface.update(mass, speed, pressure, mass_des, max_hat)

@@ -1,0 +1,86 @@
+#!/usr/bin/env python3
+"""Paste the last outputs of the measuring commands into the README, whole, between its markers.
+
+Each ``<!-- name -->`` ... ``<!-- /name -->`` block of ``README.md`` is
+replaced by the file the command of that name last wrote (under
+``results/``); a block whose file does not exist is left as it is, and named
+on stderr.  No number in those blocks is typed by hand.
+
+| marker | written by |
+|---|---|
+| make-run | ``make run`` (``results/make-run.txt``) |
+| teststand-report | ``python -m throttle_core.teststand`` (``results/teststand.txt``) |
+| paper-claims | ``make figures`` (``results/paper/report.md``, its claim-by-claim part) |
+| robustness | ``make robustness`` (``results/robustness/robustness.md``) |
+| faults | ``make faults`` (``results/faults/faults.md``) |
+| attacks | ``make attacks`` (``results/attacks/attacks.md``) |
+| timing | ``make timing`` (``results/timing/timing.md``) |
+| benchmarks | ``make benchmark`` (``results/benchmarks/benchmarks.md``) |
+
+Usage: ``python tools/update_readme.py`` (``make readme``).
+"""
+
+import re
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+RESULTS = ROOT / "results"
+
+
+def _code(text: str) -> str:
+    return "\n".join("    " + line if line else "" for line in text.rstrip("\n").splitlines())
+
+
+def _claims(text: str) -> str:
+    return text.partition("## Claim by claim")[2].strip()
+
+
+def _benchmarks(text: str) -> str:
+    # below the README's own heading: the file's title goes, its sections become sub-sections
+    body = text.split("\n", 1)[1] if text.startswith("# ") else text
+    return body.replace("\n## ", "\n#### ").strip()
+
+
+SOURCES = {
+    "make-run": (RESULTS / "make-run.txt", _code),
+    "teststand-report": (RESULTS / "teststand.txt", _code),
+    "paper-claims": (RESULTS / "paper" / "report.md", _claims),
+    "robustness": (RESULTS / "robustness" / "robustness.md", str.strip),
+    "faults": (RESULTS / "faults" / "faults.md", str.strip),
+    "attacks": (RESULTS / "attacks" / "attacks.md", str.strip),
+    "timing": (RESULTS / "timing" / "timing.md", str.strip),
+    "benchmarks": (RESULTS / "benchmarks" / "benchmarks.md", _benchmarks),
+}
+
+
+def update(readme: Path = ROOT / "README.md") -> list[str]:
+    """Replace every block whose source exists; return the names of those left as they were."""
+    text = readme.read_text()
+    missing = []
+    for name, (path, shape) in SOURCES.items():
+        tag = re.escape(name)
+        pattern = re.compile(rf"(<!-- {tag} -->\n)(.*?)(<!-- /{tag} -->)", re.S)
+        if not pattern.search(text):
+            continue
+        if not path.is_file():
+            missing.append(name)
+            continue
+        body = shape(path.read_text())
+        text = pattern.sub(lambda m, b=body: m.group(1) + b + "\n" + m.group(3), text)
+    readme.write_text(text)
+    return missing
+
+
+def main() -> int:
+    """Update the README; say which blocks had no output to take."""
+    for name in update():
+        print(
+            f"{name}: no output yet ({SOURCES[name][0].relative_to(ROOT)}); left as it was",
+            file=sys.stderr,
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
