@@ -60,7 +60,7 @@ from throttle_core import registry
 from throttle_core.registry import TOPICS
 from throttle_core.report import table
 from throttle_core.units import rad_s_to_rpm, rpm_to_rad_s
-from throttle_nodes import interfaces as itf
+from throttle_nodes import interfaces as itf, realtime as rt
 
 from .faults import armed_before
 from .graph import DEFAULT_NAMESPACE, executable_path
@@ -636,7 +636,9 @@ def evidence(result, att, case, scenario, times) -> dict:
     }
 
 
-def run_case(case: Case, folder: Path, seconds: float = 5.0, late_allowed: int = 0) -> dict:
+def run_case(
+    case: Case, folder: Path, seconds: float = 5.0, late_allowed: int = 0, realtime: bool = False
+) -> dict:
     """One case: the graph in real time, the attacker beside it; its row.
 
     ``late_allowed``: commands later than a period the case may see (0 for the
@@ -667,6 +669,7 @@ def run_case(case: Case, folder: Path, seconds: float = 5.0, late_allowed: int =
         out=folder,
         domain=domain,
         roles=case.roles,
+        realtime=realtime,
         extra_params={"engine_plant": {"duration_s": seconds}},
     )
     box = {}
@@ -853,8 +856,16 @@ def node_start_typo() -> dict:
     }
 
 
-def run_campaign(names=None, fast=False, out: Path | None = None, progress=True) -> list[dict]:
-    """Every case (or ``names``; ``fast``: the cases marked fast, and the node start check)."""
+def run_campaign(
+    names=None, fast=False, out: Path | None = None, progress=True, realtime: bool | None = None
+) -> list[dict]:
+    """Every case (or ``names``; ``fast``: the cases marked fast, and the node start check).
+
+    ``realtime``: the graph with the realtime option (as deployed); None: where
+    this machine lets a process run under SCHED_FIFO (:func:`rt.available`).
+    """
+    if realtime is None:
+        realtime = rt.available()
     base = Path(out) if out else Path(tempfile.mkdtemp(prefix="attacks_"))
     chosen = [c for c in CASES if (not names or c.name in names) and (not fast or c.fast)]
     rows = []
@@ -862,7 +873,9 @@ def run_campaign(names=None, fast=False, out: Path | None = None, progress=True)
         if progress:
             print(f"attack {case.name} ...", flush=True)
         try:
-            rows.append(run_case(case, base / case.name, late_allowed=2 if fast else 0))
+            rows.append(
+                run_case(case, base / case.name, late_allowed=2 if fast else 0, realtime=realtime)
+            )
         except Exception as exc:  # noqa: BLE001 - a crashing case is a failing row
             rows.append(
                 {
@@ -910,12 +923,21 @@ def main(argv=None) -> int:
     parser.add_argument("--out", type=Path)
     parser.add_argument("--json", type=Path)
     parser.add_argument("--markdown", type=Path)
+    parser.add_argument(
+        "--realtime",
+        choices=("auto", "on", "off"),
+        default="auto",
+        help="the graph with the realtime option (auto: where SCHED_FIFO is allowed)",
+    )
     args = parser.parse_args(argv)
-    rows = run_campaign(args.cases, args.fast, args.out)
+    realtime = {"auto": rt.available(), "on": True, "off": False}[args.realtime]
+    rows = run_campaign(args.cases, args.fast, args.out, realtime=realtime)
+    heading = f"Graph in real time, realtime option {'on' if realtime else 'off'}."
+    print(heading)
     print(table(rows, COLUMNS))
     for path, text in (
-        (args.json, json.dumps(rows, indent=2, default=str) + "\n"),
-        (args.markdown, markdown(rows) + "\n"),
+        (args.json, json.dumps({"realtime": realtime, "rows": rows}, indent=2, default=str) + "\n"),
+        (args.markdown, heading + "\n\n" + markdown(rows) + "\n"),
     ):
         if path:
             path.parent.mkdir(parents=True, exist_ok=True)

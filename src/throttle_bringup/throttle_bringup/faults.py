@@ -42,6 +42,7 @@ from throttle_core.maps import MapError
 from throttle_core.metrics import tracking_error
 from throttle_core.report import table
 from throttle_core.schemas import SAFE_DEG, SAMPLE_PERIOD
+from throttle_nodes import realtime as rt
 
 from .run import GraphRunner
 
@@ -63,11 +64,27 @@ class Case:
     run: callable
 
 
-def _runner(folder, lockstep=True, plant=None, nodes=None, duration=3.0, grouping="control", **kw):
+def _runner(
+    folder,
+    lockstep=True,
+    plant=None,
+    nodes=None,
+    duration=3.0,
+    grouping="control",
+    realtime=False,
+    **kw,
+):
+    """The campaign's graph; ``realtime`` (the realtime option) matters in real time only."""
     params = {"engine_plant": {"duration_s": duration, **(plant or {})}}
     params.update(nodes or {})
     return GraphRunner(
-        SCENARIO, lockstep=lockstep, out=folder, extra_params=params, grouping=grouping, **kw
+        SCENARIO,
+        lockstep=lockstep,
+        out=folder,
+        extra_params=params,
+        grouping=grouping,
+        realtime=realtime and not lockstep,
+        **kw,
     )
 
 
@@ -140,12 +157,13 @@ def _verdict(data, fault_ns, result_ok=True, extra_ok=True, note=""):
 def sensor_fault(kind, lockstep):
     """A sensor fault from 1.0 s for 0.5 s of a 3 s run."""
 
-    def run(folder, grouping):
+    def run(folder, grouping, realtime=False):
         result = _runner(
             folder,
             lockstep,
             {"fault.kind": kind, "fault.start_s": 1.0, "fault.duration_s": 0.5},
             grouping=grouping,
+            realtime=realtime,
         ).run(timeout_s=120)
         data = read_bag(result.bag)
         fault = _fault_instant(data)
@@ -161,7 +179,7 @@ def sensor_fault(kind, lockstep):
 def kill_node(name):
     """SIGKILL the process hosting ``name`` 1 s into a real-time run."""
 
-    def run(folder, grouping):
+    def run(folder, grouping, realtime=False):
         killed = {}
 
         def kill(runner):
@@ -169,7 +187,7 @@ def kill_node(name):
             killed["process"] = runner.process(name).process.name
             os.kill(runner.process(name).popen.pid, signal.SIGKILL)
 
-        result = _runner(folder, lockstep=False, grouping=grouping).run(
+        result = _runner(folder, lockstep=False, grouping=grouping, realtime=realtime).run(
             timeout_s=120, actions=[(1.0, kill)]
         )
         data = read_bag(result.bag)
@@ -188,7 +206,7 @@ def kill_node(name):
 def recorder_stop(sig):
     """SIGTERM or SIGKILL the recorder 2 s into a 4 s real-time run (files split every second)."""
 
-    def run(folder, grouping):
+    def run(folder, grouping, realtime=False):
         stopped = {}
 
         def stop(runner):
@@ -200,6 +218,7 @@ def recorder_stop(sig):
             lockstep=False,
             duration=4.0,
             grouping=grouping,
+            realtime=realtime,
             nodes={"recorder": {"split_duration_s": 1.0}},
         ).run(timeout_s=120, actions=[(2.0, stop)])
         try:
@@ -239,7 +258,7 @@ def recorder_stop(sig):
     return run
 
 
-def bad_parameter(folder, grouping):
+def bad_parameter(folder, grouping, realtime=False):
     """lambda1 = -10: the node refuses to start, with the reason."""
     result = _runner(folder, nodes={"speed_surface": {"lambda1": -10.0}}, grouping=grouping).run(
         timeout_s=90
@@ -256,7 +275,7 @@ def bad_parameter(folder, grouping):
     }
 
 
-def bad_map(folder, grouping):
+def bad_map(folder, grouping, realtime=False):
     """A non-monotonic torque map: refused before any process starts, one line per problem."""
     Path(folder).mkdir(parents=True, exist_ok=True)
     data = yaml.safe_load(default_maps_file().read_text())
@@ -391,9 +410,20 @@ CASES = [
 
 
 def run_campaign(
-    names=None, fast=False, out: Path | None = None, progress=True, grouping="control"
+    names=None,
+    fast=False,
+    out: Path | None = None,
+    progress=True,
+    grouping="control",
+    realtime: bool | None = None,
 ) -> list[dict]:
-    """Run the cases; one row each."""
+    """Run the cases; one row each.
+
+    ``realtime``: real-time cases with the realtime option (as deployed); None:
+    where this machine lets a process run under SCHED_FIFO (:func:`rt.available`).
+    """
+    if realtime is None:
+        realtime = rt.available()
     cases = [c for c in CASES if (not names or c.name in names) and (not fast or c.fast)]
     base = Path(out) if out else Path(tempfile.mkdtemp(prefix="faults_"))
     rows = []
@@ -401,7 +431,7 @@ def run_campaign(
         if progress:
             print(f"fault case {case.name} ({grouping}) ...", flush=True)
         try:
-            row = case.run(base / case.name, grouping)
+            row = case.run(base / case.name, grouping, realtime=realtime)
         except Exception as exc:  # noqa: BLE001 - a crashing case is a failing row, not a crash
             row = {
                 "safe_cmd_ms": math.nan,
@@ -462,17 +492,34 @@ def main(argv=None) -> int:
     parser.add_argument("--out", type=Path)
     parser.add_argument("--json", type=Path)
     parser.add_argument("--markdown", type=Path)
+    parser.add_argument(
+        "--realtime",
+        choices=("auto", "on", "off"),
+        default="auto",
+        help="real-time cases with the realtime option (auto: where SCHED_FIFO is allowed)",
+    )
     args = parser.parse_args(argv)
+    realtime = {"auto": rt.available(), "on": True, "off": False}[args.realtime]
     rows = []
     for grouping in args.grouping:
         rows += run_campaign(
-            args.cases, args.fast, args.out and args.out / grouping, grouping=grouping
+            args.cases,
+            args.fast,
+            args.out and args.out / grouping,
+            grouping=grouping,
+            realtime=realtime,
         )
+    heading = f"Real-time cases with the realtime option {'on' if realtime else 'off'}."
+    print(heading)
     print(table(rows, COLUMNS))
     if args.json:
-        args.json.write_text(json.dumps(rows, indent=2, default=str) + "\n")
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(
+            json.dumps({"realtime": realtime, "rows": rows}, indent=2, default=str) + "\n"
+        )
     if args.markdown:
-        args.markdown.write_text(markdown(rows) + "\n")
+        args.markdown.parent.mkdir(parents=True, exist_ok=True)
+        args.markdown.write_text(heading + "\n\n" + markdown(rows) + "\n")
     return 0 if all(r["pass"] for r in rows) else 1
 
 

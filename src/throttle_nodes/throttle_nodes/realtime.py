@@ -21,6 +21,8 @@ import ctypes
 import ctypes.util
 import gc
 import os
+import subprocess
+import sys
 import time
 
 MCL_CURRENT, MCL_FUTURE = 1, 2
@@ -64,6 +66,12 @@ def apply(priority: int, cpus: str = "", lock_memory: bool = True) -> dict:
         else:
             report["memory"] = f"not locked: {os.strerror(ctypes.get_errno())} (RLIMIT_MEMLOCK?)"
     return report
+
+
+def available() -> bool:
+    """Whether a process of this machine may run under SCHED_FIFO (tried in a child process)."""
+    probe = "import os; os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))"
+    return subprocess.run([sys.executable, "-c", probe], capture_output=True).returncode == 0
 
 
 def freeze_gc() -> str:
