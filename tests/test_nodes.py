@@ -3,16 +3,19 @@
 import math
 
 import pytest
+from lifecycle_msgs.msg import State, Transition
+from lifecycle_msgs.srv import ChangeState, GetState
 from rcl_interfaces.msg import Parameter as ParameterMsg, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
 from rclpy.parameter import Parameter
+from rclpy.task import Future
 
 from throttle_core import ops
 from throttle_core.config import default_maps_file
 from throttle_core.maps import EngineMaps
 from throttle_core.registry import TOPICS
 from throttle_core.units import R_AIR
-from throttle_nodes import interfaces as itf
+from throttle_nodes import interfaces as itf, lifecycle_manager
 from throttle_nodes.adaptation import AdaptationNode
 from throttle_nodes.base import ConfigurationError
 from throttle_nodes.manifold_surface import ManifoldSurfaceNode
@@ -417,3 +420,69 @@ def test_mixins_do_not_shadow_rclpy_attributes(ros):
             if k in theirs and type(v) is not theirs[k] and k != "_Node__executor_weakref"
         }  # set once the node joins an executor
         assert changed == set()
+
+
+class _LifecycleService:
+    """A managed node's get_state / change_state as the manager's clients see them; the first
+    GetState reply is lost, as a reply is when the service's writer has not yet matched the
+    client's reader."""
+
+    def __init__(self, log):
+        self.state, self.log, self.lost = State.PRIMARY_STATE_UNCONFIGURED, log, 0
+
+    def client(self, kind):
+        service = self
+
+        class Client:
+            def service_is_ready(self):
+                return True
+
+            def call_async(self, request):
+                future = Future()
+                service.log.append(kind)
+                if kind == "get_state" and service.lost == 0:
+                    service.lost = 1
+                    return future  # never answered
+                if kind == "change_state":
+                    service.state = {
+                        Transition.TRANSITION_CONFIGURE: State.PRIMARY_STATE_INACTIVE,
+                        Transition.TRANSITION_ACTIVATE: State.PRIMARY_STATE_ACTIVE,
+                    }[request.transition.id]
+                    future.set_result(ChangeState.Response(success=True))
+                else:
+                    future.set_result(GetState.Response(current_state=State(id=service.state)))
+                return future
+
+            def remove_pending_request(self, future):
+                service.log.append("abandoned")
+
+        return Client()
+
+
+def test_lifecycle_manager_asks_again_when_a_reply_is_lost(ros, monkeypatch):
+    """The first GetState reply never comes: after RETRY_S (1 s) the manager abandons it and
+    asks again, then configures and activates the node, well before transition_timeout_s
+    (20 s) would have failed the bring-up."""
+    now = [0.0]
+    monkeypatch.setattr(lifecycle_manager.time, "monotonic", lambda: now[0])
+    node = ros.add(
+        lifecycle_manager.LifecycleManagerNode(
+            context=ros.context, parameter_overrides=[Parameter("node_names", value="adaptation")]
+        )
+    )
+    log = []
+    service = _LifecycleService(log)
+    node._lifecycle_clients["adaptation"] = (
+        service.client("get_state"),
+        service.client("change_state"),
+    )
+    for _ in range(200):  # 200 ticks of 50 ms: 10 s
+        node._bring_up()
+        now[0] += 0.05
+    assert node.is_ready(), node.health()
+    assert service.state == State.PRIMARY_STATE_ACTIVE
+    # one lost reply, abandoned once, then get_state/configure, get_state/activate
+    assert log == ["get_state", "abandoned", "get_state", "change_state"] + [
+        "get_state",
+        "change_state",
+    ]

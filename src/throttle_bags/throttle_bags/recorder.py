@@ -76,6 +76,7 @@ class RecorderNode(NodeBase, Node):
         self.wanted = {t.strip() for t in p["topics"].split(",") if t.strip()}
         self.excluded = {t.strip() for t in p["exclude_topics"].split(",") if t.strip()}
         self.subscriptions_by_topic: dict = {}
+        self._known: dict = {}  # graph topic -> the resolved name it is recorded under
         self.folder = bag_folder(p["bag_path"])
         try:
             self.bag = BagWriter(self.folder, p["storage"], int(p["split_duration_s"] * 1e9))
@@ -127,6 +128,7 @@ class RecorderNode(NodeBase, Node):
             durability=offered.durability,
         )
         self._subscribe(resolved, topic.msg_type, profile, [offered_qos(offered)])
+        self._known[name] = resolved
 
     def _subscribe(self, topic, type_name, profile, offered):
         try:
@@ -139,6 +141,16 @@ class RecorderNode(NodeBase, Node):
         self.subscriptions_by_topic[topic] = self.create_subscription(
             cls, topic, lambda data, t=topic: self.write_callback(t, data), profile, raw=True
         )
+
+    def readiness(self) -> dict:
+        """Start gate: the publishers each graph topic's reader has matched (``heard.<topic>``),
+        so the plant's first sample is not sent to a reader that would still drop it."""
+        out = {}
+        for name, resolved in self._known.items():
+            sub = self.subscriptions_by_topic.get(resolved)
+            if sub is not None:
+                out[f"heard.{name}"] = sub.get_publisher_count()
+        return {"inputs_connected": True, **out, "ready": self.bag is not None}
 
     def discovery_callback(self):
         """Subscribe to new topics of the graph with a QoS their publishers are compatible with."""

@@ -318,6 +318,7 @@ class NodeBase:
         self._publisher_guards: dict = {}  # topic -> (expected publishers, reaction)
         self._ambiguous: set = set()
         self._resolved: dict = {}
+        self._input_subs: dict = {}  # input topic -> its subscription
         self._diag_pub = self.create_publisher(
             DiagnosticArray, itf.DIAGNOSTICS, itf.topic_qos(itf.DIAGNOSTICS)
         )
@@ -445,7 +446,9 @@ class NodeBase:
                     return self.refuse(topic, f"stamp {why}")
             callback(stamp, values)
 
-        return self.create_subscription(cls, topic, on_bytes, itf.topic_qos(topic), raw=True)
+        sub = self.create_subscription(cls, topic, on_bytes, itf.topic_qos(topic), raw=True)
+        self._input_subs[topic] = sub
+        return sub
 
     def _now_ns(self) -> int:
         return self.get_clock().now().nanoseconds
@@ -505,9 +508,19 @@ class NodeBase:
 
     # ------------------------------------------------------------ readiness
     def readiness(self) -> dict:
-        """Start-gate report: inputs connected, outputs matched (subscribers per topic)."""
-        inputs = [self.resolve_topic_name(t) for t in self.spec.input_topics()]
-        out = {"inputs_connected": all(self.count_publishers(t) > 0 for t in inputs)}
+        """Start-gate report: inputs connected, and matched at both ends: the publishers each
+        input's reader has matched (``heard.<topic>``) and the subscribers each output's writer
+        has (``matched.<topic>``).  Both ends match on their own in DDS; a writer that has
+        matched a reader whose side has not matched it yet sends samples the reader drops."""
+        out = {}
+        for topic in self.spec.input_topics():
+            sub = self._input_subs.get(topic)
+            out[f"heard.{topic}"] = (
+                sub.get_publisher_count()
+                if sub is not None
+                else self.count_publishers(self.resolve_topic_name(topic))
+            )
+        out = {"inputs_connected": all(v > 0 for v in out.values()), **out}
         for topic, pub in getattr(self, "_publishers_by_topic", {}).items():
             if TOPICS[topic].relative or topic == itf.CLOCK:
                 out[f"matched.{topic}"] = pub.get_subscription_count()

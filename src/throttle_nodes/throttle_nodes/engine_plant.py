@@ -194,6 +194,13 @@ class EnginePlantNode(NodeBase, LifecycleNode):
                 need = len(registry.subscribers(topic, names))
                 if key in report and int(report[key]) < need:
                     missing.append(f"{name}: {topic} matched {report[key]} of {need}")
+            for key, value in report.items():
+                topic = key.partition("heard.")[2]
+                if not key.startswith("heard.") or topic == itf.DIAGNOSTICS:
+                    continue
+                need = len(registry.publishers(topic, names))
+                if int(value) < need:
+                    missing.append(f"{name}: hears {value} of {need} publishers on {topic}")
         for topic, pub in self._publishers_by_topic.items():
             need = (
                 len(self.start_nodes) + 1

@@ -27,6 +27,11 @@ from throttle_core.timing import ERROR, OK, WARN
 from .base import NodeBase
 from .process import main as run_main
 
+#: A request unanswered this long is asked again [s]: a service whose reply writer has not yet
+#: matched the client's reader drops the reply ("failed to send response (timeout)", seen on a
+#: busy machine right after start-up), so one lost answer must not wait out the timeout.
+RETRY_S = 1.0
+
 #: The transitions of bring-up, by the state a node is found in.
 _NEXT = {
     State.PRIMARY_STATE_UNCONFIGURED: (Transition.TRANSITION_CONFIGURE, "configure"),
@@ -57,6 +62,7 @@ class LifecycleManagerNode(NodeBase, Node):
         self._phase = "configure"
         self._index = 0
         self._future = None
+        self._pending = (None, 0.0)  # (client, sent at) of self._future
         self._deadline = time.monotonic() + self.params["transition_timeout_s"]
         self.done = not (self.params["autostart"] and self.names)
         if not self.done:
@@ -99,6 +105,11 @@ class LifecycleManagerNode(NodeBase, Node):
             )
         if self._future is not None:
             if not self._future.done():
+                client, sent = self._pending
+                if time.monotonic() - sent > RETRY_S:
+                    # ask for the state again: a transition that did happen is seen there
+                    client.remove_pending_request(self._future)
+                    self._future = None
                 return
             result, self._future = self._future.result(), None
             if isinstance(result, ChangeState.Response) and not result.success:
@@ -111,6 +122,7 @@ class LifecycleManagerNode(NodeBase, Node):
         get_state, _ = self._lifecycle_clients[self.names[self._index]]
         if get_state.service_is_ready():
             self._future = get_state.call_async(GetState.Request())
+            self._pending = (get_state, time.monotonic())
 
     def _transition(self):
         name = self.names[self._index]
@@ -123,6 +135,8 @@ class LifecycleManagerNode(NodeBase, Node):
             self._phase == "configure" and self._state == State.PRIMARY_STATE_ACTIVE
         ):
             return self._advance()
+        if self._state >= State.TRANSITION_STATE_CONFIGURING:
+            return  # mid-transition (an earlier request of ours): ask again next tick
         if self._state not in _NEXT:
             return self._fail(f"{name} is in state {self._state}: cannot {self._phase}")
         transition, label = _NEXT[self._state]
@@ -130,6 +144,7 @@ class LifecycleManagerNode(NodeBase, Node):
         self._future = change.call_async(
             ChangeState.Request(transition=Transition(id=transition, label=label))
         )
+        self._pending = (change, time.monotonic())
         self.get_logger().info(f"{label} {name}")
 
     def _advance(self):
