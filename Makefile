@@ -11,7 +11,7 @@ WITH_ENV := . $(VENV)/bin/activate && . install/setup.sh &&
 SOURCES := $(shell find src -name '*.py' -o -name 'package.xml' -o -name 'setup.cfg' 2>/dev/null) \
            $(shell find config -type f 2>/dev/null)
 
-.PHONY: run test simulate figures faults attacks benchmark timing robustness calibrate montecarlo readme lint defaults clean
+.PHONY: run test simulate figures faults attacks benchmark timing timing-long robustness calibrate montecarlo readme lint defaults clean
 
 $(VENV)/.installed: requirements.txt requirements-dev.txt
 	$(PYTHON) -m venv $(VENV)
@@ -64,6 +64,11 @@ benchmark: install/.built
 ## The timing matrix: groupings x realtime option x load, 60 s each (results/timing).
 timing: install/.built
 	$(WITH_ENV) python benchmarks/graph_timing.py
+
+## Ten minutes of the default grouping in real time, idle, no realtime option (results/timing_10min).
+timing-long: install/.built
+	$(WITH_ENV) python benchmarks/graph_timing.py --seconds 600 --groupings control --realtime off \
+	    --load idle --no-lockstep --out results/timing_10min
 
 ## The robustness map: model error x frequency x controller on the test stand (results/robustness).
 robustness: install/.built

@@ -15,6 +15,7 @@ on stderr.  No number in those blocks is typed by hand.
 | faults | ``make faults`` (``results/faults/faults.md``) |
 | attacks | ``make attacks`` (``results/attacks/attacks.md``) |
 | timing | ``make timing`` (``results/timing/timing.md``) |
+| timing-long | ``make timing-long`` (``results/timing_10min/timing.md``) |
 | benchmarks | ``make benchmark`` (``results/benchmarks/benchmarks.md``) |
 
 Usage: ``python tools/update_readme.py`` (``make readme``).
@@ -50,6 +51,7 @@ SOURCES = {
     "faults": (RESULTS / "faults" / "faults.md", str.strip),
     "attacks": (RESULTS / "attacks" / "attacks.md", str.strip),
     "timing": (RESULTS / "timing" / "timing.md", str.strip),
+    "timing-long": (RESULTS / "timing_10min" / "timing.md", str.strip),
     "benchmarks": (RESULTS / "benchmarks" / "benchmarks.md", _benchmarks),
 }
 

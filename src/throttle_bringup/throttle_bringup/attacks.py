@@ -33,8 +33,6 @@ graph case makes, beside its own:
 
 from __future__ import annotations
 
-import argparse
-import json
 import math
 import os
 import signal
@@ -58,11 +56,10 @@ from throttle_core.config import load_scenario
 from throttle_core.processors import SpeedReferenceCore
 from throttle_core import registry
 from throttle_core.registry import TOPICS
-from throttle_core.report import table
 from throttle_core.units import rad_s_to_rpm, rpm_to_rad_s
 from throttle_nodes import interfaces as itf, realtime as rt
 
-from .faults import armed_before
+from .faults import armed_before, campaign_parser, chosen_realtime, report_campaign
 from .graph import DEFAULT_NAMESPACE, executable_path
 from .run import GraphRunner, choose_domain, log_says
 
@@ -917,32 +914,11 @@ def markdown(rows) -> str:
 
 def main(argv=None) -> int:
     """Command line: run the attacks, print the table; exit 1 if any failed."""
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--fast", action="store_true")
-    parser.add_argument("--cases", nargs="*")
-    parser.add_argument("--out", type=Path)
-    parser.add_argument("--json", type=Path)
-    parser.add_argument("--markdown", type=Path)
-    parser.add_argument(
-        "--realtime",
-        choices=("auto", "on", "off"),
-        default="auto",
-        help="the graph with the realtime option (auto: where SCHED_FIFO is allowed)",
-    )
-    args = parser.parse_args(argv)
-    realtime = {"auto": rt.available(), "on": True, "off": False}[args.realtime]
+    args = campaign_parser(__doc__.splitlines()[0], "the graph").parse_args(argv)
+    realtime = chosen_realtime(args)
     rows = run_campaign(args.cases, args.fast, args.out, realtime=realtime)
     heading = f"Graph in real time, realtime option {'on' if realtime else 'off'}."
-    print(heading)
-    print(table(rows, COLUMNS))
-    for path, text in (
-        (args.json, json.dumps({"realtime": realtime, "rows": rows}, indent=2, default=str) + "\n"),
-        (args.markdown, heading + "\n\n" + markdown(rows) + "\n"),
-    ):
-        if path:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            path.write_text(text)
-    return 0 if all(r["pass"] for r in rows) else 1
+    return report_campaign(args, rows, heading, COLUMNS, markdown(rows), realtime)
 
 
 if __name__ == "__main__":

@@ -481,14 +481,11 @@ def markdown(rows) -> str:
     return "\n".join(lines)
 
 
-def main(argv=None) -> int:
-    """Command line: run the campaign, print its table; exit 1 if any case failed."""
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def campaign_parser(description: str, subject: str) -> argparse.ArgumentParser:
+    """The options both campaigns take (``subject``: what the realtime option applies to)."""
+    parser = argparse.ArgumentParser(description=description)
     parser.add_argument("--fast", action="store_true")
     parser.add_argument("--cases", nargs="*")
-    parser.add_argument(
-        "--grouping", nargs="*", default=["control"], choices=("isolated", "control", "single")
-    )
     parser.add_argument("--out", type=Path)
     parser.add_argument("--json", type=Path)
     parser.add_argument("--markdown", type=Path)
@@ -496,10 +493,38 @@ def main(argv=None) -> int:
         "--realtime",
         choices=("auto", "on", "off"),
         default="auto",
-        help="real-time cases with the realtime option (auto: where SCHED_FIFO is allowed)",
+        help=f"{subject} with the realtime option (auto: where SCHED_FIFO is allowed)",
+    )
+    return parser
+
+
+def chosen_realtime(args) -> bool:
+    """``--realtime`` as a decision (auto: :func:`rt.available`)."""
+    return {"auto": rt.available, "on": lambda: True, "off": lambda: False}[args.realtime]()
+
+
+def report_campaign(args, rows, heading: str, columns, markdown_table: str, realtime: bool) -> int:
+    """Print the table, write ``--json`` / ``--markdown``; exit status 1 if a case failed."""
+    print(heading)
+    print(table(rows, columns))
+    for path, text in (
+        (args.json, json.dumps({"realtime": realtime, "rows": rows}, indent=2, default=str)),
+        (args.markdown, heading + "\n\n" + markdown_table),
+    ):
+        if path:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text(text + "\n")
+    return 0 if all(r["pass"] for r in rows) else 1
+
+
+def main(argv=None) -> int:
+    """Command line: run the campaign, print its table; exit 1 if any case failed."""
+    parser = campaign_parser(__doc__.splitlines()[0], "real-time cases")
+    parser.add_argument(
+        "--grouping", nargs="*", default=["control"], choices=("isolated", "control", "single")
     )
     args = parser.parse_args(argv)
-    realtime = {"auto": rt.available(), "on": True, "off": False}[args.realtime]
+    realtime = chosen_realtime(args)
     rows = []
     for grouping in args.grouping:
         rows += run_campaign(
@@ -510,17 +535,7 @@ def main(argv=None) -> int:
             realtime=realtime,
         )
     heading = f"Real-time cases with the realtime option {'on' if realtime else 'off'}."
-    print(heading)
-    print(table(rows, COLUMNS))
-    if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(
-            json.dumps({"realtime": realtime, "rows": rows}, indent=2, default=str) + "\n"
-        )
-    if args.markdown:
-        args.markdown.parent.mkdir(parents=True, exist_ok=True)
-        args.markdown.write_text(heading + "\n\n" + markdown(rows) + "\n")
-    return 0 if all(r["pass"] for r in rows) else 1
+    return report_campaign(args, rows, heading, COLUMNS, markdown(rows), realtime)
 
 
 if __name__ == "__main__":
