@@ -176,19 +176,24 @@ def sensor_fault(kind, lockstep):
     return run
 
 
+def _signaller(name, sig, box: dict):
+    """A runner action: ``sig`` to the process hosting ``name``; ``box`` gets when and which."""
+
+    def act(runner):
+        box["ns"] = time.time_ns()
+        box["process"] = runner.process(name).process.name
+        os.kill(runner.process(name).popen.pid, sig)
+
+    return act
+
+
 def kill_node(name):
     """SIGKILL the process hosting ``name`` 1 s into a real-time run."""
 
     def run(folder, grouping, realtime=False):
         killed = {}
-
-        def kill(runner):
-            killed["ns"] = time.time_ns()
-            killed["process"] = runner.process(name).process.name
-            os.kill(runner.process(name).popen.pid, signal.SIGKILL)
-
         result = _runner(folder, lockstep=False, grouping=grouping, realtime=realtime).run(
-            timeout_s=120, actions=[(1.0, kill)]
+            timeout_s=120, actions=[(1.0, _signaller(name, signal.SIGKILL, killed))]
         )
         data = read_bag(result.bag)
         reported = any(killed.get("process", "?") in f for f in result.failures)
@@ -208,11 +213,6 @@ def recorder_stop(sig):
 
     def run(folder, grouping, realtime=False):
         stopped = {}
-
-        def stop(runner):
-            stopped["ns"] = time.time_ns()
-            os.kill(runner.process("recorder").popen.pid, sig)
-
         result = _runner(
             folder,
             lockstep=False,
@@ -220,7 +220,7 @@ def recorder_stop(sig):
             grouping=grouping,
             realtime=realtime,
             nodes={"recorder": {"split_duration_s": 1.0}},
-        ).run(timeout_s=120, actions=[(2.0, stop)])
+        ).run(timeout_s=120, actions=[(2.0, _signaller("recorder", sig, stopped))])
         try:
             data = read_bag(Path(folder) / "bag")
             count = len(data["engine/ground_truth"])

@@ -417,7 +417,18 @@ class NodeBase:
     def apply_parameters(self, params: dict, changed: set):
         """Hand accepted values to the core."""
 
-    # ------------------------------------------------------------ inputs
+    # ------------------------------------------------------------ outputs and inputs
+    def create_outputs(self):
+        """A codec and a publisher per output of the node's spec (``/clock`` in lock-step only)."""
+        self._codecs, self._publishers_by_topic = {}, {}
+        for topic in self.spec.outputs:
+            if topic == itf.CLOCK and not self.lockstep:
+                continue
+            self._codecs[topic] = itf.codec(topic)
+            self._publishers_by_topic[topic] = self.create_publisher(
+                self._codecs[topic].msg_class, topic, itf.topic_qos(topic)
+            )
+
     def subscribe_checked(self, topic: str, callback, gate: StampGate | None = None):
         """Subscribe to ``topic``; ``callback(stamp_ns, values)`` gets only messages that pass.
 
@@ -626,15 +637,7 @@ class CoreNode(NodeBase):
             raise ConfigurationError(str(exc)) from None
         self.core = None
         self._last_health = None
-        self._publishers_by_topic = {}
-        self._codecs = {}
-        for topic in self.spec.outputs:
-            if topic == itf.CLOCK and not self.lockstep:
-                continue
-            self._codecs[topic] = itf.codec(topic)
-            self._publishers_by_topic[topic] = self.create_publisher(
-                self._codecs[topic].msg_class, topic, itf.topic_qos(topic)
-            )
+        self.create_outputs()
         self.watchdog = Watchdog(
             int(self.params["watchdog.timeout_periods"] * self.period_ns), late_ns=self.period_ns
         )

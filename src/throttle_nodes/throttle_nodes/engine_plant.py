@@ -80,14 +80,7 @@ class EnginePlantNode(NodeBase, LifecycleNode):
         self.core: EnginePlantCore | None = None
         self.lifecycle_state = "unconfigured"
         self._status = (STALE, "not configured")
-        self._codecs, self._publishers_by_topic = {}, {}
-        for topic in self.spec.outputs:
-            if topic == itf.CLOCK and not self.lockstep:
-                continue
-            self._codecs[topic] = itf.codec(topic)
-            self._publishers_by_topic[topic] = self.create_publisher(
-                self._codecs[topic].msg_class, topic, itf.topic_qos(topic)
-            )
+        self.create_outputs()
         self.subscribe_checked(itf.COMMAND, self._command_callback)
         self.guard_publishers(itf.COMMAND, self._second_commander)
         self.start_nodes = [n.strip() for n in self.params["start_nodes"].split(",") if n.strip()]
