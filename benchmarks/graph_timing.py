@@ -174,6 +174,8 @@ def markdown(results) -> str:
             f"{r['samples']:g} | {r['trips']} | {r['holds']} ({r['held_ms']:.0f}) | "
             f"{cpu[0]} {cpu[1]:.0f} |"
         )
+    if not results["lockstep"]:
+        return "\n".join(lines) + "\n"
     lines += [
         "",
         "Lock-step, the 10 s scenario:",

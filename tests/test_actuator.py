@@ -85,14 +85,16 @@ def test_driver_refuses_implausible_commands(stamp, value, why):
 
 
 def test_driver_springs_closed_without_valid_commands_and_recovers():
-    """Three ticks in a row without a valid command: limp-home (closed), so a lost actuator is
-    caught within 3 periods of its last command; the first two missed ticks hold the plate.
-    A valid command afterwards is taken (1.5 stepper moves per period since the last)."""
+    """With a 3-period timeout, two ticks in a row without a valid command: limp-home (closed).
+    The last command was taken at the tick after it arrived (here: arrived at H, taken at H),
+    so the plate closes 2 periods after the tick that took it, within 3 periods of its arrival
+    (a lost actuator is caught within 36 ms); the first missed tick holds the plate.  A valid
+    command afterwards is taken (1.5 stepper moves per period since the last)."""
     driver = _driver()
     driver.offer(H, 37 * DEG, H)
     assert driver.tick(H) == pytest.approx(37 * DEG)
     assert driver.tick(2 * H) == pytest.approx(37 * DEG) and not driver.limp_home
-    assert driver.tick(3 * H) == pytest.approx(37 * DEG) and not driver.limp_home
+    assert driver.tick(3 * H) == CLOSED and driver.limp_home
     assert driver.tick(4 * H) == CLOSED and driver.limp_home
     assert driver.offer(6 * H, 30 * DEG, 6 * H) is None
     assert driver.tick(6 * H) == pytest.approx(30 * DEG) and not driver.limp_home

@@ -178,3 +178,44 @@ def test_live_parameter_change_takes_effect(tmp_path):
     assert t[first] > 0.5
     assert np.allclose(gain[:first], 10.0, atol=1e-6)
     assert np.allclose(gain[first:], 4.0, atol=1e-6)
+
+
+@pytest.mark.parametrize("lockstep", [True, False], ids=["lockstep", "realtime"])
+def test_two_vehicles_share_a_domain(tmp_path, lockstep):
+    """The vehicles launch's layout through the runner: the graph twice in one domain, under
+    /car1 and /car2, at once.  In lock-step each vehicle runs on its own clock (/car1/clock,
+    /car2/clock) and records exactly the offline run of the scenario, so not one foreign sample
+    reached it; in real time both finish healthy (no trip, no second publisher seen)."""
+    domain = new_domain()
+    results = {}
+
+    def vehicle(name):
+        runner = GraphRunner(
+            SCENARIO,
+            lockstep=lockstep,
+            namespace=f"/{name}",
+            clock_topic=f"/{name}/clock" if lockstep else None,
+            out=tmp_path / name,
+            extra_params={"engine_plant": {"duration_s": DURATION}},
+            domain=domain,
+        )
+        results[name] = runner.run(timeout_s=180)
+
+    threads = [threading.Thread(target=vehicle, args=(n,)) for n in ("car1", "car2")]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    offline = simulate(load_scenario(SCENARIO, overrides=OVERRIDES)) if lockstep else None
+    for name, result in results.items():
+        assert result.ok, (name, result.failures)
+        data = read_bag(result.bag, namespace=f"/{name}")
+        assert len(data["engine/speed"]) == SAMPLES if lockstep else len(data["engine/speed"]) > 0
+        run = aligned(data)
+        assert outcome(run, "sliding")["ok"], name
+        if lockstep:
+            for topic, signals in offline.items():
+                for signal, values in signals.items():
+                    np.testing.assert_array_equal(
+                        run[topic][signal], values, err_msg=f"{name} {topic} {signal}"
+                    )

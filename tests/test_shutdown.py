@@ -17,7 +17,7 @@ import pytest
 from throttle_bringup.attacks import node_processes
 from throttle_bringup.run import choose_domain
 
-CYCLES = 10
+CYCLES = int(os.environ.get("THROTTLE_SHUTDOWN_CYCLES", "10"))  # 50 for the long check
 BAD = ("Traceback", "[FATAL]", "Failed to publish log message to rosout")
 
 
@@ -32,17 +32,20 @@ def _wait_for(path: Path, text: str, timeout: float) -> bool:
 
 @pytest.mark.parametrize("cycles", [CYCLES])
 def test_graph_starts_and_stops_cleanly_ten_times(tmp_path, cycles):
-    """Ten real-time runs of the whole graph (plant, control container, lifecycle manager,
-    recorder), each stopped by a signal to the runner once the plant samples: SIGINT and SIGTERM
-    in turn.  Every run exits 1 (interrupted), leaves no process of its domain, and no process
-    log holds a traceback, a FATAL line or a rosout error."""
+    """Ten real-time runs of the whole graph (plant, controllers, lifecycle manager, recorder),
+    each stopped by a signal to the runner once the plant samples: SIGINT and SIGTERM in turn,
+    one process per node and the composed control chain in turn (so every node's own process is
+    stopped by both signals).  Every run exits 1 (interrupted), leaves no process of its domain,
+    and no process log holds a traceback, a FATAL line or a rosout error."""
     for i in range(cycles):
         domain, lock = choose_domain()  # held while the run uses it
         out = tmp_path / f"run{i}"
         env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
         proc = subprocess.Popen(
             [sys.executable, "-m", "throttle_bringup.run", "fig09_experiment_1hz"]
-            + ["--no-lockstep", "--duration", "60", "--out", str(out), "--no-analysis"],
+            + ["--no-lockstep", "--duration", "60", "--out", str(out), "--no-analysis"]
+            # every node in a process of its own in half the runs, composed in the other half
+            + ["--grouping", "isolated" if i % 4 < 2 else "control"],
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,
             env=env,

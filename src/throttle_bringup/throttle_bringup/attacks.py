@@ -59,7 +59,13 @@ from throttle_core.registry import TOPICS
 from throttle_core.units import rad_s_to_rpm, rpm_to_rad_s
 from throttle_nodes import interfaces as itf, realtime as rt
 
-from .faults import armed_before, campaign_parser, chosen_realtime, report_campaign
+from .faults import (
+    armed_before,
+    campaign_parser,
+    chosen_realtime,
+    fresh_folder,
+    report_campaign,
+)
 from .graph import DEFAULT_NAMESPACE, executable_path
 from .run import GraphRunner, choose_domain, log_says
 
@@ -70,6 +76,10 @@ EXCESS_RPM, EXCESS_S = 300.0, 0.1
 RECOVERY_S = 1.0
 WIDE_OPEN = math.radians(79.56)
 STEPPER_MOVE = math.radians(10.8)  # 900 deg/s for 12 ms
+
+
+#: After the attacker's writer has matched the graph's readers: time for the readers' side [s].
+READER_SETTLE_S = 0.3
 
 
 class Attacker:
@@ -104,11 +114,14 @@ class Attacker:
                 self.codecs[topic].msg_class, topic, itf.topic_qos(topic)
             )
             # a message sent before discovery matched the graph's subscribers is lost unseen:
-            # wait for every subscriber the run has on this topic (on a busy machine, seconds)
+            # wait for every subscriber the run has on this topic (on a busy machine, seconds),
+            # then a moment more: each reader matches this writer on its own, and drops what
+            # it is sent before it has (a lone future-stamped sample went unseen so)
             need = len(registry.subscribers(topic, self.names)) if self.names else 1
             deadline = time.monotonic() + 10.0
             while pub.get_subscription_count() < need and time.monotonic() < deadline:
                 time.sleep(0.01)
+            time.sleep(READER_SETTLE_S)
         return self.pubs[topic]
 
     def subscribe(self, topic, callback):
@@ -871,7 +884,12 @@ def run_campaign(
             print(f"attack {case.name} ...", flush=True)
         try:
             rows.append(
-                run_case(case, base / case.name, late_allowed=2 if fast else 0, realtime=realtime)
+                run_case(
+                    case,
+                    fresh_folder(base / case.name),
+                    late_allowed=2 if fast else 0,
+                    realtime=realtime,
+                )
             )
         except Exception as exc:  # noqa: BLE001 - a crashing case is a failing row
             rows.append(

@@ -26,6 +26,7 @@ import json
 import math
 import multiprocessing
 import os
+import shutil
 import signal
 import sys
 import tempfile
@@ -209,7 +210,8 @@ def kill_node(name):
 
 
 def recorder_stop(sig):
-    """SIGTERM or SIGKILL the recorder 2 s into a 4 s real-time run (files split every second)."""
+    """SIGTERM or SIGKILL the recorder 2.5 s into a 4 s real-time run (files split every
+    second): at least 80 samples are then due in the bag either way (1.3 s after a SIGKILL)."""
 
     def run(folder, grouping, realtime=False):
         stopped = {}
@@ -220,7 +222,7 @@ def recorder_stop(sig):
             grouping=grouping,
             realtime=realtime,
             nodes={"recorder": {"split_duration_s": 1.0}},
-        ).run(timeout_s=120, actions=[(2.0, _signaller("recorder", sig, stopped))])
+        ).run(timeout_s=120, actions=[(2.5, _signaller("recorder", sig, stopped))])
         try:
             data = read_bag(Path(folder) / "bag")
             count = len(data["engine/ground_truth"])
@@ -409,6 +411,13 @@ CASES = [
 ]
 
 
+def fresh_folder(folder: Path) -> Path:
+    """A case's run folder, emptied of an earlier run's (a recorder never writes over a bag)."""
+    if folder.is_dir():
+        shutil.rmtree(folder)
+    return folder
+
+
 def run_campaign(
     names=None,
     fast=False,
@@ -431,7 +440,7 @@ def run_campaign(
         if progress:
             print(f"fault case {case.name} ({grouping}) ...", flush=True)
         try:
-            row = case.run(base / case.name, grouping, realtime=realtime)
+            row = case.run(fresh_folder(base / case.name), grouping, realtime=realtime)
         except Exception as exc:  # noqa: BLE001 - a crashing case is a failing row, not a crash
             row = {
                 "safe_cmd_ms": math.nan,

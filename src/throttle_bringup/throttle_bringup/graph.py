@@ -30,6 +30,10 @@ DEFAULT_NAMESPACE = "/throttle"
 #: (ros2_control's default controller-manager priority); the recorder and the manager stay
 #: on the default scheduler, below them.
 REALTIME_PRIORITY = 50
+#: The plant's, standing for the engine interface and the throttle driver: above the control
+#: chain, so the driver's limp-home preempts a controller (even one whose dying process, its
+#: memory locked, is still being torn down on the same CPU: 52 ms to limp-home at one level).
+DRIVER_PRIORITY = 60
 #: Node roles that run at the real-time priority.
 REALTIME_ROLES = ("plant", "sensing", "reference", "controller")
 
@@ -110,7 +114,14 @@ def plan(
                     ("--nodes", ",".join(members)),
                 )
             )
-    overrides = node_overrides(names, lockstep, bag_path, storage, realtime)
+    # pin the real-time processes to one CPU only where they are few (the plant and the
+    # control container): six single-node processes at one SCHED_FIFO priority on one CPU
+    # cannot be moved when one of them keeps it, and a bring-up starved that way (the
+    # fault campaign, isolated grouping)
+    fast = {
+        p.name for p in processes if any(registry.NODES[n].role in REALTIME_ROLES for n in p.nodes)
+    }
+    overrides = node_overrides(names, lockstep, bag_path, storage, realtime, pin=len(fast) <= 2)
     return Plan(names, processes, files, overrides, lockstep, controller)
 
 
@@ -123,8 +134,11 @@ def _scenario_controller(files) -> str:
     return controller
 
 
-def node_overrides(names, lockstep: bool, bag_path=None, storage="mcap", realtime=False) -> dict:
-    """Parameters a run sets on top of the files: timing mode, start gate, bring-up, bag, RT."""
+def node_overrides(
+    names, lockstep: bool, bag_path=None, storage="mcap", realtime=False, pin=True
+) -> dict:
+    """Parameters a run sets on top of the files: timing mode, start gate, bring-up, bag, RT
+    (``pin``: the real-time processes on the last CPU, the others on the first)."""
     out = {}
     cpus = os.cpu_count() or 1
     for name in names:
@@ -140,8 +154,10 @@ def node_overrides(names, lockstep: bool, bag_path=None, storage="mcap", realtim
             values.update(bag_path=str(bag_path or ""), storage=storage)
         if realtime:
             fast = spec.role in REALTIME_ROLES
-            values["realtime.priority"] = REALTIME_PRIORITY if fast else 0
-            if cpus >= 2:  # the control path on the last CPU, the rest on the first
+            values["realtime.priority"] = (
+                DRIVER_PRIORITY if spec.role == "plant" else REALTIME_PRIORITY if fast else 0
+            )
+            if pin and cpus >= 2:  # the control path on the last CPU, the rest on the first
                 values["realtime.cpus"] = str(cpus - 1) if fast else "0"
         out[name] = values
     return out

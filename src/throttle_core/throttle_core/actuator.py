@@ -177,8 +177,8 @@ class ThrottleDriver:
     plate_range : (float, float), rad; commands outside are invalid
     max_move : float, rad; largest move of the stepper in one period
     period_ns : int; the sample period
-    timeout_ns : int; a command stamped longer ago is refused; and after this many periods
-        (``timeout_ns / period_ns``) of ticks without a valid command the plate springs closed
+    timeout_ns : int; a command stamped longer ago is refused; and the plate springs closed
+        within this long of the last valid command's arrival (see :meth:`tick`)
     future_ns : int; how far ahead of the driver's clock a stamp may be
     rate_tolerance : float; a command may differ from the last one taken by
         ``rate_tolerance * max_move`` per period between their stamps
@@ -187,7 +187,8 @@ class ThrottleDriver:
     def __init__(
         self, *, closed, plate_range, max_move, period_ns, timeout_ns, future_ns, rate_tolerance=1.5
     ):
-        self.timeout_ticks = timeout_ns / period_ns
+        # missed ticks that spring the plate closed (see tick); at least one
+        self.silent_ticks = max(1.0, timeout_ns / period_ns - 1.0)
         self.missed = 0
         self.closed = float(closed)
         self.plate_range = (float(plate_range[0]), float(plate_range[1]))
@@ -257,12 +258,18 @@ class ThrottleDriver:
     def tick(self, now_ns: int) -> float:
         """The command the plate follows over the next period.
 
-        A tick with no valid command since the last one is a missed period;
-        ``timeout_ns / period_ns`` of them in a row (3) spring the plate closed:
-        at most that many periods after the last command arrived.
+        A tick with no valid command since the last one is a missed period.  The
+        command a tick takes arrived within the period before it, so after
+        ``timeout_ns / period_ns - 1`` missed ticks in a row (2 of a 3-period
+        timeout; at least 1) the last command arrived between that many and
+        ``timeout_ns / period_ns`` periods ago: the plate springs closed then,
+        within the timeout of the last command (in real time, 33 ms after a
+        command that came 3 ms into its period).  A single command as late as two
+        periods costs one period of closed plate, not a trip: the next valid
+        command is followed again.
         """
         self.missed = 0 if self.pending is not None else self.missed + 1
-        silent = self.last_valid_ns is None or self.missed >= self.timeout_ticks - 1e-9
+        silent = self.last_valid_ns is None or self.missed >= self.silent_ticks - 1e-9
         self.limp_home = silent or self.latched is not None
         if self.limp_home:
             self.pending = None
