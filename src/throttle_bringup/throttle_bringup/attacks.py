@@ -106,8 +106,9 @@ class Attacker:
         """The system clock, as the graph's real-time stamps are [ns]."""
         return self.node.get_clock().now().nanoseconds
 
-    def publisher(self, topic):
-        """A publisher on a graph topic with the graph's QoS (created once)."""
+    def publisher(self, topic, settle: bool = True):
+        """A publisher on a graph topic with the graph's QoS (created once; ``settle``: wait
+        until the graph's readers have matched it too, for a case whose first message counts)."""
         if topic not in self.pubs:
             self.codecs[topic] = itf.codec(topic)
             pub = self.pubs[topic] = self.node.create_publisher(
@@ -121,7 +122,8 @@ class Attacker:
             deadline = time.monotonic() + 10.0
             while pub.get_subscription_count() < need and time.monotonic() < deadline:
                 time.sleep(0.01)
-            time.sleep(READER_SETTLE_S)
+            if settle:
+                time.sleep(READER_SETTLE_S)
         return self.pubs[topic]
 
     def subscribe(self, topic, callback):
@@ -708,7 +710,7 @@ def run_case(
             )
 
         att.subscribe("engine/speed", plan)
-        att.publisher("speed_reference")
+        att.publisher("speed_reference", settle=False)  # it answers samples from the first on
     att.spin_while(thread.is_alive)
     thread.join()
     lock.close()
