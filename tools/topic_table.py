@@ -12,7 +12,14 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src" / "throttle_core"))
-from throttle_core.registry import NODES, QOS, TOPICS, publishers, subscribers  # noqa: E402
+from throttle_core.registry import (  # noqa: E402
+    NODES,
+    QOS,
+    TOPICS,
+    WRITER_DEPTH,
+    publishers,
+    subscribers,
+)
 
 LAYOUT = {
     "signals": "named signals: {}",
@@ -38,6 +45,7 @@ def table() -> str:
     ]
     for t in TOPICS.values():
         reliability, durability, depth = QOS[t.qos]
+        writers = f" (writers {WRITER_DEPTH})" if t.qos != "diagnostics" else ""
         signals = LAYOUT[t.layout].format(", ".join(t.signals), joint=t.joint)
         if t.name == "/clock":
             pubs, subs = ["engine_plant (lock-step)"], ["every node (use_sim_time)", "recorder"]
@@ -47,7 +55,8 @@ def table() -> str:
             pubs, subs = publishers(t.name), subscribers(t.name)
         lines.append(
             f"| `{t.name}` | `{t.msg_type}` | {signals}; {t.description} | {t.rate} | "
-            f"{reliability}, {durability}, keep-last {depth} | {_who(pubs)} | {_who(subs)} |"
+            f"{reliability}, {durability}, keep-last {depth}{writers} | {_who(pubs)} | "
+            f"{_who(subs)} |"
         )
     return "\n".join(lines)
 

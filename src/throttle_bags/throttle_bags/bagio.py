@@ -38,6 +38,8 @@ from rosbags.rosbag2 import StoragePlugin, Writer as Rosbag2Writer
 from rosbags.rosbag2.metadata import dump_qos_v8, dump_qos_v9
 from rosbags.typesys import Stores, get_typestore
 
+from throttle_core.registry import WRITER_DEPTH
+
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 _ZERO = QosTime(sec=0, nsec=0)
 VERSION = 9
@@ -58,8 +60,8 @@ def qos(reliable: bool, transient: bool, depth: int, keep_last: bool = True) -> 
     )
 
 
-#: The QoS the graph's topics offer (reliable, volatile, keep-last 10).
-DATA_QOS = qos(True, False, 10)
+#: The QoS the graph's writers offer (reliable, volatile, keep-last WRITER_DEPTH).
+DATA_QOS = qos(True, False, WRITER_DEPTH)
 
 
 def compatible_qos(offered) -> tuple[bool, bool]:

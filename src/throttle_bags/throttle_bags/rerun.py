@@ -97,7 +97,7 @@ def rerun(
             samples[stamp].append((topic, data))
             types[topic] = msgtype
     pubs = {
-        t: probe.create_publisher(message_class(types[t]), t, itf.topic_qos(t))
+        t: probe.create_publisher(message_class(types[t]), t, itf.writer_qos(t))
         for t in inputs
         if t in types
     }

@@ -37,6 +37,8 @@ THROTTLE_PLATE = "throttle_plate"
 #: volatile (a node that joins late is not replayed old samples) and reliable (lock-step must
 #: not lose a sample; a best-effort subscriber such as ``qos_profile_sensor_data`` still
 #: matches); depth 10 is ten periods, 120 ms, beyond which a sample is stale anyway.
+#: Writers keep :data:`WRITER_DEPTH` instead: what a reliable reader that fell behind (the
+#: recorder, starved on a busy machine) can still be resent; volatile, so nobody is replayed.
 QOS = {
     "sensor": ("reliable", "volatile", 10),
     "command": ("reliable", "volatile", 10),
@@ -44,6 +46,10 @@ QOS = {
     "clock": ("reliable", "volatile", 10),
     "diagnostics": ("reliable", "volatile", 10),
 }
+
+#: History of the graph's writers of data streams: 100 samples, 1.2 s (a recorder starved for
+#: about 0.1 s of wall time beside a lock-step graph lost 20 samples of every topic at 10).
+WRITER_DEPTH = 100
 
 
 @dataclass(frozen=True)

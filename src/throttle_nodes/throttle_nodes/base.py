@@ -426,7 +426,7 @@ class NodeBase:
                 continue
             self._codecs[topic] = itf.codec(topic)
             self._publishers_by_topic[topic] = self.create_publisher(
-                self._codecs[topic].msg_class, topic, itf.topic_qos(topic)
+                self._codecs[topic].msg_class, topic, itf.writer_qos(topic)
             )
 
     def subscribe_checked(self, topic: str, callback, gate: StampGate | None = None):

@@ -25,7 +25,7 @@ import math
 from builtin_interfaces.msg import Duration, Time
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from throttle_core.registry import QOS, TOPICS
+from throttle_core.registry import QOS, TOPICS, WRITER_DEPTH
 
 #: Largest number of names, values or trajectory points a received message may hold.
 MAX_ITEMS = 256
@@ -57,8 +57,15 @@ def qos_profile(kind: str, depth: int | None = None) -> QoSProfile:
 
 
 def topic_qos(topic: str) -> QoSProfile:
-    """The profile a topic of the graph is published and subscribed with."""
+    """The profile a topic of the graph is subscribed with (and offered, but for the depth)."""
     return qos_profile(TOPICS[topic].qos)
+
+
+def writer_qos(topic: str) -> QoSProfile:
+    """The profile a topic of the graph is published with: :func:`topic_qos` keeping
+    :data:`throttle_core.registry.WRITER_DEPTH` samples for readers that fall behind."""
+    kind = TOPICS[topic].qos
+    return qos_profile(kind, WRITER_DEPTH if kind != "diagnostics" else None)
 
 
 def message_class(msg_type: str):
