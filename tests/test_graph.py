@@ -185,7 +185,9 @@ def test_two_vehicles_share_a_domain(tmp_path, lockstep):
     """The vehicles launch's layout through the runner: the graph twice in one domain, under
     /car1 and /car2, at once.  In lock-step each vehicle runs on its own clock (/car1/clock,
     /car2/clock) and records exactly the offline run of the scenario, so not one foreign sample
-    reached it; in real time both finish healthy (no trip, no second publisher seen)."""
+    reached it; in real time (here without the realtime option, so a busy machine may make a
+    vehicle late: not what this test is about) each vehicle's bag holds only its own plant's
+    samples, one per stamp, and no node of either saw a second publisher."""
     domain = new_domain()
     results = {}
 
@@ -211,9 +213,14 @@ def test_two_vehicles_share_a_domain(tmp_path, lockstep):
         assert result.ok, (name, result.failures)
         data = read_bag(result.bag, namespace=f"/{name}")
         assert len(data["engine/speed"]) == SAMPLES if lockstep else len(data["engine/speed"]) > 0
+        for topic in ("engine/speed", "throttle/command"):
+            stamps = data[topic].stamp_ns
+            assert np.all(np.diff(stamps) > 0), (name, topic, "a stamp twice: two sources")
+        logs = " ".join(log.read_text() for log in (tmp_path / name / "logs").glob("*.log"))
+        assert "publishers on" not in logs, name
         run = aligned(data)
-        assert outcome(run, "sliding")["ok"], name
         if lockstep:
+            assert outcome(run, "sliding")["ok"], name
             for topic, signals in offline.items():
                 for signal, values in signals.items():
                     np.testing.assert_array_equal(

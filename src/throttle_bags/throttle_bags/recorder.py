@@ -176,6 +176,10 @@ class RecorderNode(NodeBase, Node):
             )
             self._subscribe(topic, types[0], profile, offered)
 
+    def drain_progress(self) -> int:
+        """Messages written so far (the process drains the queues on a stop while it grows)."""
+        return -1 if self.bag is None else self.bag.count
+
     def write_callback(self, topic: str, data: bytes):
         """Store one serialised message at the node clock's receive time (sim time in lock-step)."""
         if self.bag is None:

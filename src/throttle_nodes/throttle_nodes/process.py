@@ -24,6 +24,7 @@ import importlib
 import os
 import signal
 import sys
+import time
 
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -95,6 +96,31 @@ def realtime_settings(classes, files) -> tuple:
     )
 
 
+#: Stopping: how long a node that drains (the recorder) may take what has already arrived [s],
+#: and the quiet that ends it early.
+DRAIN_MAX_S = 2.0
+DRAIN_QUIET_S = 0.2
+
+
+def drain(executor, nodes):
+    """Before the nodes exit: serve what has already arrived for nodes with ``drain_progress()``
+    (the recorder: its message count) until it stops changing, so a stop loses nothing that had
+    reached the process (on a busy machine the recorder runs behind).  Only in a process of
+    drainers alone: a process that also holds the plant or a controller stops at once."""
+    drainers = [n for n in nodes if hasattr(n, "drain_progress")]
+    if not drainers or len(drainers) < len(nodes) or executor is None:
+        return
+    deadline = time.monotonic() + DRAIN_MAX_S
+    last, quiet_since = None, time.monotonic()
+    while time.monotonic() < deadline and rclpy.ok():
+        executor.spin_once(timeout_sec=0.02)
+        progress = tuple(n.drain_progress() for n in drainers)
+        if progress != last:
+            last, quiet_since = progress, time.monotonic()
+        elif time.monotonic() - quiet_since >= DRAIN_QUIET_S:
+            return
+
+
 def run(classes, args=None) -> int:
     """Create ``classes`` (node classes) in one process and spin them; return the exit status."""
     args = list(sys.argv if args is None else args)
@@ -127,6 +153,7 @@ def run(classes, args=None) -> int:
             node.get_logger().info("real-time: " + "; ".join(f"{k} {v}" for k, v in report.items()))
         while stop.signal is None and not any(n.finished for n in nodes) and rclpy.ok():
             executor.spin_once(timeout_sec=0.1)
+        drain(executor, nodes)
         code = max((n.exit_code for n in nodes), default=0)
     except (ConfigurationError, MapError, ParameterError) as exc:
         name = classes[len(nodes)].NODE if len(nodes) < len(classes) else "node"
