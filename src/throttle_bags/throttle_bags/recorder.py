@@ -13,7 +13,8 @@ the metadata.
 
 The bag (:class:`throttle_bags.bagio.BagWriter`) is one folder with one
 ``metadata.yaml`` and a new file every ``split_duration_s``; SIGINT/SIGTERM
-close it completely; a SIGKILL loses at most the last second of the open file.
+close it completely, after taking what had already reached the process (for at most 0.5 s);
+a SIGKILL loses at most the last second of the open file.
 
 Parameters: the ``recorder`` schema (``bag_path``: absolute, or relative to
 ``$THROTTLE_BAG_DIR``, else ``$ROS_HOME/throttle_bags``; empty: a new

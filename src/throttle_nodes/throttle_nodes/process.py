@@ -96,10 +96,11 @@ def realtime_settings(classes, files) -> tuple:
     )
 
 
-#: Stopping: how long a node that drains (the recorder) may take what has already arrived [s],
-#: and the quiet that ends it early.
-DRAIN_MAX_S = 2.0
-DRAIN_QUIET_S = 0.2
+#: Stopping: how long a node that drains (the recorder) may take what has already arrived [s]
+#: (a graph that runs on keeps sending: the recorder then stops this much later), and the
+#: quiet that ends it early (the graph has stopped).
+DRAIN_MAX_S = 0.5
+DRAIN_QUIET_S = 0.1
 
 
 def drain(executor, nodes):
