@@ -925,20 +925,13 @@ COLUMNS = [
 ]
 
 
-def markdown(rows) -> str:
-    """The campaign's table in markdown (for the README)."""
-    lines = ["| case | expected | observed | result |", "|---|---|---|---|"]
-    lines += [f"| {r['case']} | {r['expected']} | {r['observed']} | {r['result']} |" for r in rows]
-    return "\n".join(lines)
-
-
 def main(argv=None) -> int:
     """Command line: run the attacks, print the table; exit 1 if any failed."""
     args = campaign_parser(__doc__.splitlines()[0], "the graph").parse_args(argv)
     realtime = chosen_realtime(args)
     rows = run_campaign(args.cases, args.fast, args.out, realtime=realtime)
     heading = f"Graph in real time, realtime option {'on' if realtime else 'off'}."
-    return report_campaign(args, rows, heading, COLUMNS, markdown(rows), realtime)
+    return report_campaign(args, rows, heading, COLUMNS, realtime)
 
 
 if __name__ == "__main__":

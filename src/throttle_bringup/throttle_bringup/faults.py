@@ -474,12 +474,12 @@ COLUMNS = [
 ]
 
 
-def markdown(rows) -> str:
-    """The campaign's table in markdown (for the README)."""
-    lines = ["| " + " | ".join(h for _, h in COLUMNS) + " |", "|" + "---|" * len(COLUMNS)]
+def markdown(rows, columns=COLUMNS) -> str:
+    """A campaign's table in markdown (for the README): floats to 0.1, NaN as '-'."""
+    lines = ["| " + " | ".join(h for _, h in columns) + " |", "|" + "---|" * len(columns)]
     for r in rows:
         cells = []
-        for key, _ in COLUMNS:
+        for key, _ in columns:
             v = r.get(key, "")
             cells.append(
                 "-"
@@ -512,13 +512,13 @@ def chosen_realtime(args) -> bool:
     return {"auto": rt.available, "on": lambda: True, "off": lambda: False}[args.realtime]()
 
 
-def report_campaign(args, rows, heading: str, columns, markdown_table: str, realtime: bool) -> int:
+def report_campaign(args, rows, heading: str, columns, realtime: bool) -> int:
     """Print the table, write ``--json`` / ``--markdown``; exit status 1 if a case failed."""
     print(heading)
     print(table(rows, columns))
     for path, text in (
         (args.json, json.dumps({"realtime": realtime, "rows": rows}, indent=2, default=str)),
-        (args.markdown, heading + "\n\n" + markdown_table),
+        (args.markdown, heading + "\n\n" + markdown(rows, columns)),
     ):
         if path:
             path.parent.mkdir(parents=True, exist_ok=True)
@@ -544,7 +544,7 @@ def main(argv=None) -> int:
             realtime=realtime,
         )
     heading = f"Real-time cases with the realtime option {'on' if realtime else 'off'}."
-    return report_campaign(args, rows, heading, COLUMNS, markdown(rows), realtime)
+    return report_campaign(args, rows, heading, COLUMNS, realtime)
 
 
 if __name__ == "__main__":
