@@ -306,8 +306,10 @@ def manifold_sample(feed, stamp, mass_des, plate_deg=37.0, w=314.16, mass=0.0028
 
 
 def test_actuator_lifecycle_trip_and_rearm(ros):
-    """Managed actuator: inactive answers with the safe angle; active enables bumpless on the first
-    valid sample; a NaN is an error transition to unconfigured (plate to 0.926 deg, 4 samples from
+    """Managed actuator: active enables bumpless on the first valid sample (from the measured
+    plate); inactive walks the plate to the safe angle; re-activated, it starts from its last
+    command (the driver follows that, not the measured plate still on its way down); a NaN is an
+    error transition to unconfigured (plate to 0.926 deg, 4 samples from
     37 deg at 10.8 deg each); valid samples do not re-enable it; configure + activate does.
 
     Real time: every sample is stamped with the clock, as the plant stamps them.
@@ -325,9 +327,15 @@ def test_actuator_lifecycle_trip_and_rearm(ros):
     assert node.lifecycle_state == "unconfigured"
     node.trigger_configure()
     assert node.lifecycle_state == "inactive"
-    assert sample(0.0028) < 37.0  # inactive: heading for the safe angle
     node.trigger_activate()
-    assert abs(sample(0.0028) - 37.0) < 11.0 and node.core.supervisor.enabled
+    # nothing commanded yet: bumpless from the measured plate, within one move of 37 deg
+    assert abs(sample(0.0028) - 37.0) <= 10.8 + 1e-9 and node.core.supervisor.enabled
+    node.trigger_deactivate()
+    assert sample(0.0028) < 37.0 - 10.8  # inactive: walking to the safe angle, 10.8 deg a sample
+    node.trigger_activate()
+    # re-enabled from the last command (more closed than the measured 37 deg), one move on
+    before = cmds[-1][1]["plate_rad"] / DEG
+    assert sample(0.0028) == pytest.approx(before + 10.8, abs=1e-9)
     angles = [sample(float("nan")) for _ in range(5)]
     assert node.lifecycle_state == "unconfigured" and "non-finite" in node.trip_reason
     assert angles[4] == pytest.approx(0.926, abs=1e-9)
@@ -340,9 +348,12 @@ def test_actuator_lifecycle_trip_and_rearm(ros):
 
 def test_actuator_holds_on_a_short_silence_and_trips_on_a_long_one(ros):
     """Real time, defaults: watchdog 3 periods (36 ms), recover_within_s 0.25 s.  Inputs silent
-    0.15 s: a hold (plate towards the safe angle, state held=1, still active); the next valid
-    sample enables it again, bumpless: the stepper restarts from the measured 37 deg, so the
-    command is within one move (10.8 deg) of it.  Silent 0.6 s (> 0.036 + 0.25 s): a latched trip,
+    0.15 s: a hold (state held=1, still active), the safe angle 0.926 deg commanded at once: the
+    node has sent nothing for about the watchdog's 36 ms either, so the driver's own timeout (3
+    periods) is closing the plate, and a walk from 37 deg would open it again; the next valid
+    sample enables it again, bumpless for the driver: from the last command (the safe angle, more
+    closed than the measured 37 deg), one move of 10.8 deg: 0.926 + 10.8 = 11.726 deg.
+    Silent 0.6 s (> 0.036 + 0.25 s): a latched trip,
     the lifecycle in unconfigured, the reason naming the stale input."""
     node = ros.add(ManifoldSurfaceNode(context=ros.context))
     feed = Feed(ros)
@@ -364,8 +375,8 @@ def test_actuator_holds_on_a_short_silence_and_trips_on_a_long_one(ros):
     ros.spin_until(lambda: False, 0.15)
     assert node.core.supervisor.state == "held" and node.lifecycle_state == "active"
     assert states[-1][1]["held"] == 1.0 and states[-1][1]["enabled"] == 0.0
-    assert cmds[-1][1]["plate_rad"] / DEG < 37.0 - 10.8  # on its way to the safe angle
-    assert abs(sample() - 37.0) <= 10.8 + 1e-9 and node.core.supervisor.enabled
+    assert cmds[-1][1]["plate_rad"] / DEG == pytest.approx(0.926, abs=1e-9)
+    assert sample() == pytest.approx(0.926 + 10.8, abs=1e-9) and node.core.supervisor.enabled
     assert node.core.supervisor.holds == 1 and node.core.supervisor.trips == 0
     ros.spin_until(lambda: False, 0.6)
     assert node.lifecycle_state == "unconfigured" and "stale input" in node.trip_reason
@@ -373,6 +384,43 @@ def test_actuator_holds_on_a_short_silence_and_trips_on_a_long_one(ros):
     assert node.core.supervisor.trips == 1
     # the watchdog drove the plate to the safe angle meanwhile; latched: a valid sample stays there
     assert sample() == pytest.approx(0.926, abs=1e-9) and not node.core.supervisor.enabled
+
+
+def test_a_sample_older_than_a_safe_command_is_refused(ros):
+    """Commands leave in stamp order.  A hold sends the safe angle stamped now (T); a sample
+    stamped before T that arrives later (the graph was stalled) is refused, "older than the
+    last command", and answered with nothing, so the driver never takes a decision older than
+    the one it has; the next sample stamped after T enables the actuator again, one move (10.8
+    deg) from the safe angle it last sent: 11.726 deg."""
+    node = ros.add(ManifoldSurfaceNode(context=ros.context))
+    feed = Feed(ros)
+    cmds = feed.collect("throttle/command")
+    node.trigger_configure()
+    node.trigger_activate()
+    for _ in range(3):
+        stamp = feed.now()
+        manifold_sample(feed, stamp, 0.0028)
+        assert ros.spin_until(lambda: any(c[0] == stamp for c in cmds))
+    held_from = feed.now()
+    ros.spin_until(lambda: False, 0.1)
+    assert node.core.supervisor.state == "held"
+    safe = [c for c in cmds if c[0] > held_from]
+    assert safe and all(c[1]["plate_rad"] / DEG == pytest.approx(0.926, abs=1e-9) for c in safe)
+    # stamped 2 ms before a safe command just received, delivered after it (fresh for the gate)
+    count = len(cmds)
+    assert ros.spin_until(lambda: len(cmds) > count)
+    stalled = cmds[-1][0] - 2_000_000
+    manifold_sample(feed, stalled, 0.0028)
+    ros.spin_until(lambda: False, 0.05)
+    assert not any(c[0] == stalled for c in cmds)
+    assert node.refused.get("sample: older than the last command") == 1
+    fresh = feed.now()
+    manifold_sample(feed, fresh, 0.0028)
+    assert ros.spin_until(lambda: any(c[0] == fresh for c in cmds))
+    answer = next(c for c in cmds if c[0] == fresh)[1]["plate_rad"] / DEG
+    assert answer == pytest.approx(0.926 + 10.8, abs=1e-9) and node.core.supervisor.enabled
+    stamps = [c[0] for c in cmds]
+    assert stamps == sorted(stamps)
 
 
 def test_adaptation_node_raises_ct_for_positive_s1(ros):

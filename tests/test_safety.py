@@ -189,3 +189,44 @@ def test_fuzz_codecs_refuse_malformed_joint_states(names, position, velocity):
         except itf.InvalidMessage:
             continue
         assert set(TOPICS[topic].signals) <= set(decoded)
+
+
+def test_a_failed_case_is_rerun_only_after_the_hypervisor_stole_a_watchdog_timeout(monkeypatch):
+    """The campaigns rerun a failing case at most twice, and only when some CPU lost at least 36
+    ms (the watchdog's 3 periods) to the hypervisor during its run; each rerun is said."""
+    from throttle_bringup import faults
+
+    clock = {"steal": [0.0, 0.0], "per_run": 0.0}
+
+    def steal():
+        return list(clock["steal"])
+
+    def run(results):
+        def once():
+            clock["steal"][1] += clock["per_run"]
+            return {"pass": results.pop(0), "note": "n"}
+
+        return once
+
+    def say(row, notes):
+        return {**row, "note": "; ".join([*notes, row["note"]])}
+
+    monkeypatch.setattr(faults, "steal_ms", steal)
+    passed = lambda r: r["pass"]  # noqa: E731
+    # no steal: a failure stands, run once
+    results = [False, True]
+    assert faults.with_reruns(run(results), passed, say) == {"pass": False, "note": "n"}
+    assert results == [True]
+    # 35 ms stolen: below the timeout, no rerun
+    clock["per_run"] = 35.0
+    results = [False, True]
+    assert not faults.with_reruns(run(results), passed, say)["pass"] and results == [True]
+    # 40 ms stolen each run: rerun until it passes, said
+    clock["per_run"] = 40.0
+    results = [False, True]
+    row = faults.with_reruns(run(results), passed, say)
+    assert row["pass"] and row["note"] == "run 1 failed while a CPU lost 40 ms to the hypervisor; n"
+    # failing every time: three runs in all, then the failure stands
+    results = [False, False, False, True]
+    row = faults.with_reruns(run(results), passed, say)
+    assert not row["pass"] and results == [True] and row["note"].count("hypervisor") == 2

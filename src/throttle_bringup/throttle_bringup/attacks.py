@@ -65,6 +65,7 @@ from .faults import (
     chosen_realtime,
     fresh_folder,
     report_campaign,
+    with_reruns,
 )
 from .graph import DEFAULT_NAMESPACE, executable_path
 from .run import GraphRunner, choose_domain, log_says
@@ -589,16 +590,56 @@ def _scenario_reference(stamps, scenario):
     return np.array([core.step(int(s), {})["speed_reference"]["speed_rad_s"] for s in stamps])
 
 
+def _disabled_after(run, start_ns) -> float | None:
+    """Seconds from the attack's start to the first sample the actuator did not track, or None."""
+    enabled = run.signal("manifold_surface/state", "enabled")
+    if start_ns is None:
+        return None
+    off = (run.stamp_ns >= start_ns) & np.isfinite(enabled) & (enabled < 0.5)
+    return float((run.stamp_ns[off][0] - start_ns) * 1e-9) if off.any() else None
+
+
+def _limp_home(run, start_ns) -> tuple | None:
+    """(start relative to the attack [s], length [s]) of the driver's first limp-home, or None."""
+    limp = np.nan_to_num(run.signal("engine/ground_truth", "limp_home")) > 0
+    if not limp.any() or start_ns is None:
+        return None
+    first = int(np.argmax(limp))
+    length = int(np.argmin(limp[first:])) if not limp[first:].all() else limp.size - first
+    return (run.stamp_ns[first] - start_ns) * 1e-9, length * 0.012
+
+
+def _why_not_tracking(ev) -> str:
+    """What a run that ended with the actuator safe shows of why: when, and the alarms raised."""
+    when = (
+        f"not tracking from {ev['disabled_s']:.2f} s after the attack began"
+        if ev["disabled_s"] is not None
+        else "tracking after the attack began"
+    )
+    if ev["limp_window"] is not None:
+        at, length = ev["limp_window"]
+        when += f"; the driver limp-home {at:+.2f} s from the attack's start, for {length:.2f} s"
+    start = ev["start_s"] if ev["start_s"] is not None else -math.inf
+    said = "; ".join(
+        f"{node}: {message[:80]}" for stamp, node, message in ev["alarms"] if stamp >= start
+    )
+    return f"actuator NOT tracking at the end ({when}; {said or 'no alarm'}); "
+
+
 def evidence(result, att, case, scenario, times) -> dict:
     """What the run shows: trips, plate, speed excess, refusals, replies, recovery."""
     data = read_bag(result.bag)
     run = aligned(data, scenario)
     diag = diagnostics_summary(data)
     history: dict = {}
-    for _stamp, name, _level, message, _values in (
+    alarms: list = []  # (stamp, node, message) of every WARN or worse, in order
+    for stamp, name, level, message, _values in (
         data["/diagnostics"].statuses if "/diagnostics" in data else []
     ):
-        history.setdefault(name.rsplit("/", 1)[-1], set()).add(message)
+        node = name.rsplit("/", 1)[-1]
+        history.setdefault(node, set()).add(message)
+        if level >= 1 and not any(m == message for _s, n, m in alarms if n == node):
+            alarms.append((stamp, node, message))
     stamps = data["engine/ground_truth"].stamp_ns
     applied = run.signal("engine/ground_truth", "command_rad")
     closed = math.radians(0.926) + 1e-9
@@ -638,6 +679,10 @@ def evidence(result, att, case, scenario, times) -> dict:
         "armed_note": why,
         "tripped": bool(finite.size and finite[-1] < 0.5),
         "trip_reason": diag.get("manifold_surface", {}).get("message", ""),
+        "alarms": alarms,
+        "start_s": times["start"] * 1e-9 if "start" in times else None,
+        "disabled_s": _disabled_after(run, times.get("start")),
+        "limp_window": _limp_home(run, times.get("start")),
         "limp_home": bool(np.nansum(run.signal("engine/ground_truth", "limp_home")) > 0),
         "opened_deg": float(math.degrees(np.nanmax(opened))) if opened.size else 0.0,
         "excess_s": longest_run(excess) * 0.012,
@@ -743,7 +788,7 @@ def run_case(
         "observed": f"{note}; {recovery}plate beyond the controller by "
         f"{ev['opened_deg']:.2f} deg; >300 rpm over the reference for {ev['excess_s']:.2f} s; "
         f"{'no process died' if not died else 'DIED: ' + died[0][:60]}; "
-        f"{'' if ended_well else 'actuator NOT tracking at the end; '}"
+        f"{'' if ended_well else _why_not_tracking(ev)}"
         f"{ev['armed_note']} when the attack began",
         "pass": ok,
         "result": "pass" if ok else "FAIL",
@@ -886,11 +931,15 @@ def run_campaign(
             print(f"attack {case.name} ...", flush=True)
         try:
             rows.append(
-                run_case(
-                    case,
-                    fresh_folder(base / case.name),
-                    late_allowed=2 if fast else 0,
-                    realtime=realtime,
+                with_reruns(
+                    lambda case=case: run_case(
+                        case,
+                        fresh_folder(base / case.name),
+                        late_allowed=2 if fast else 0,
+                        realtime=realtime,
+                    ),
+                    lambda r: bool(r["pass"]),
+                    lambda r, notes: {**r, "observed": "; ".join([*notes, r["observed"]])},
                 )
             )
         except Exception as exc:  # noqa: BLE001 - a crashing case is a failing row

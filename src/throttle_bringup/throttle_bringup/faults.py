@@ -418,6 +418,42 @@ def fresh_folder(folder: Path) -> Path:
     return folder
 
 
+#: A failed case is run again (at most :data:`RERUNS` times) if, during its run, some CPU of the
+#: machine was taken away by the hypervisor for at least the watchdog's timeout (3 periods,
+#: 36 ms, the kernel's "steal" time): a simulated engine or controller that the machine
+#: stopped that long is a fault of the test rig, not a result.  Every rerun is said in the row.
+STEAL_RERUN_MS = 36.0
+RERUNS = 2
+
+
+def steal_ms() -> list[float]:
+    """Time each CPU of this machine has been taken away by its hypervisor [ms] (``/proc/stat``)."""
+    tick_ms = 1000.0 / os.sysconf("SC_CLK_TCK")
+    out = []
+    try:
+        for line in Path("/proc/stat").read_text().splitlines():
+            fields = line.split()
+            if fields[0].startswith("cpu") and fields[0] != "cpu" and len(fields) > 8:
+                out.append(int(fields[8]) * tick_ms)
+    except OSError:
+        pass
+    return out
+
+
+def with_reruns(run, passed, say):
+    """``run()`` (a case's row), again while it fails (``passed(row)`` false) after a CPU lost
+    at least :data:`STEAL_RERUN_MS` to the hypervisor; ``say(row, notes)`` adds the reruns."""
+    notes = []
+    for attempt in range(RERUNS + 1):
+        before = steal_ms()
+        row = run()
+        lost = max((b - a for a, b in zip(before, steal_ms())), default=0.0)
+        if passed(row) or lost < STEAL_RERUN_MS or attempt == RERUNS:
+            break
+        notes.append(f"run {attempt + 1} failed while a CPU lost {lost:.0f} ms to the hypervisor")
+    return say(row, notes) if notes else row
+
+
 def run_campaign(
     names=None,
     fast=False,
@@ -439,17 +475,25 @@ def run_campaign(
     for case in cases:
         if progress:
             print(f"fault case {case.name} ({grouping}) ...", flush=True)
-        try:
-            row = case.run(fresh_folder(base / case.name), grouping, realtime=realtime)
-        except Exception as exc:  # noqa: BLE001 - a crashing case is a failing row, not a crash
-            row = {
-                "safe_cmd_ms": math.nan,
-                "closed_ms": math.nan,
-                "armed": False,
-                "data_lost": "-",
-                "pass": False,
-                "note": f"{type(exc).__name__}: {exc}"[:120],
-            }
+
+        def once(case=case):
+            try:
+                return case.run(fresh_folder(base / case.name), grouping, realtime=realtime)
+            except Exception as exc:  # noqa: BLE001 - a crashing case is a failing row
+                return {
+                    "safe_cmd_ms": math.nan,
+                    "closed_ms": math.nan,
+                    "armed": False,
+                    "data_lost": "-",
+                    "pass": False,
+                    "note": f"{type(exc).__name__}: {exc}"[:120],
+                }
+
+        row = with_reruns(
+            once,
+            lambda r: bool(r["pass"]),
+            lambda r, notes: {**r, "note": "; ".join([*notes, r["note"]])},
+        )
         rows.append(
             {
                 "case": case.name,

@@ -464,6 +464,7 @@ class _ActuatorCore(Core):
         super().__init__(params, n, maps)
         self.stepper = stepper_from(self.params, n)
         self.supervisor = ActuatorSupervisor()
+        self.commanded = False  # a command has gone out (the stepper's angle is the last one)
 
     def activate(self):
         """Arm: the next valid sample enables the actuator (returns a cleared trip's reason)."""
@@ -487,6 +488,7 @@ class _ActuatorCore(Core):
     def safe_outputs(self) -> dict:
         """One period of the stepper towards the safe angle, without a sample (stale inputs)."""
         command = self.stepper.update(NAN, False)
+        self.commanded = True
         state = nan_signals(self.state_topic)
         state.update(command_rad=command, enabled=0.0, held=float(self.supervisor.state == HELD))
         return {"throttle/command": {"plate_rad": command}, self.state_topic: state}
@@ -495,8 +497,14 @@ class _ActuatorCore(Core):
         """The stepper command for this sample; (command, tracking)."""
         tracking, just_enabled = self.supervisor.sample(valid)
         if just_enabled:
-            self.stepper.reset(plate_meas)
+            # bumpless: from the measured plate, or from the last command if that is more
+            # closed (the safe angle a hold sent: the driver follows it, and would refuse a
+            # jump back to a plate that is still on its way down as faster than the stepper)
+            last = self.stepper.angle
+            start = self.stepper.xp.where(self.commanded & (last < plate_meas), last, plate_meas)
+            self.stepper.reset(start)
         command = self.stepper.update(plate_des, tracking)
+        self.commanded = True
         if not valid:
             self.health.report(ERROR, f"fault, plate to the safe angle: {self.supervisor.reason}")
         elif self.supervisor.state == "tripped":

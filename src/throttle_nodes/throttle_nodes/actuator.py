@@ -10,7 +10,10 @@ baseline) are :class:`ActuatorNode`\\ s, ROS 2 managed nodes:
   way to the safe angle (an inactive actuator holds the plate closed, it does
   not go silent);
 * a **hold**: an input older than ``watchdog.timeout_periods`` in real
-  time drives the plate to the safe angle at once; a valid sample within
+  time commands the safe angle at once, not the stepper's walk there: the
+  node has sent no command for about as long, so the throttle driver's own
+  timeout (the same 3 periods) is closing the plate, and a walk from the
+  stepper's last position would open it again; a valid sample within
   ``watchdog.recover_within_s`` enables the actuator again, bumpless from the
   measured plate (a source that paused a moment, not one that failed);
 * a **trip** (a non-finite or implausible input, a hold that outlasts
@@ -24,7 +27,10 @@ The watchdog runs on the steady clock four times a period (real time only;
 in lock-step the plant's own timeout covers a silent graph) and does not
 trip on its own lateness: the time the node itself was stalled is not counted
 against its inputs (:class:`throttle_core.timing.Watchdog`).  While an
-input is stale it publishes the safe command every period, stamped now.
+input is stale it publishes the safe command every period, stamped now; a
+sample stamped at or before a command already sent is then refused ("older
+than the last command"), so commands leave in stamp order and the driver never
+takes an older decision over a newer one.
 Lost adaptation estimates are a WARN: the surfaces go on with the last ones.
 """
 
@@ -55,6 +61,7 @@ class ActuatorNode(CoreNode, LifecycleNode):
         self.trip_reason: str | None = None
         self._last_check: float | None = None
         self._last_safe_ns = 0
+        self._last_command_stamp = -1  # stamp of the newest command sent
         self._condition: tuple | None = None
         if not self.lockstep:  # lock-step: the plant's own timeout covers a silent graph
             self.create_timer(self.period_s / 4, self._watchdog_callback, clock=self._wall)
@@ -152,9 +159,18 @@ class ActuatorNode(CoreNode, LifecycleNode):
             self.trip(self.core.supervisor.reason)
         return outputs
 
+    def accepts(self, stamp) -> bool:
+        """A sample stamped at or before a command already sent is refused (see the module)."""
+        if stamp <= self._last_command_stamp:
+            self.refuse("sample", "older than the last command")
+            return False
+        return True
+
     def publish_outputs(self, stamp, outputs):
         """Publish, then let the GC run while the next sample is far (never mid-sample)."""
         super().publish_outputs(stamp, outputs)
+        if itf.COMMAND in outputs:
+            self._last_command_stamp = max(self._last_command_stamp, stamp)
         realtime.IDLE()
 
     def _second_commander(self, count):
@@ -195,6 +211,7 @@ class ActuatorNode(CoreNode, LifecycleNode):
                     )
             if now - self._last_safe_ns >= self.period_ns:
                 self._last_safe_ns = now
+                self.core.stepper.reset()  # the safe angle at once (see the module)
                 self.publish_outputs(now, self.core.safe_outputs())
         self._condition = None
         for topic, lagged in self.sampler.inputs.items():

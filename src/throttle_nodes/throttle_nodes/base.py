@@ -724,7 +724,13 @@ class CoreNode(NodeBase):
         """More than one publisher on an input that must have one: its values are not used."""
 
     # ---------------------------------------------------------- samples
+    def accepts(self, stamp) -> bool:
+        """Whether a complete sample is processed (the actuator refuses some; see there)."""
+        return True
+
     def _process(self, stamp, values, lagged):
+        if not self.accepts(stamp):
+            return
         started = time.monotonic()
         if not self._first_sample:
             self.first_sample()
