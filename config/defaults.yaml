@@ -11,7 +11,7 @@
     sample_period_s: 0.012  # Control and sampling period [s] (paper: 12 ms)
     watchdog:
       timeout_periods: 3.0  # An input whose newest sample is older than this many periods is stale. Sized from the measured jitter (README, Timing); 3.0 puts the safe command within 3 periods of a fault
-      recover_within_s: 0.25  # A stale input is first a hold: the actuator drives the plate to the safe angle and resumes, bumpless from the measured plate, on the next valid sample if that comes within this time; a longer silence latches a trip. 0: every stale input trips
+      recover_within_s: 0.25  # A stale input is first a hold: the actuator commands the safe angle at once and resumes, bumpless from the safe angle it commanded (or the measured plate if more closed), on the next valid sample if that comes within this time; a longer silence latches a trip. 0: every stale input trips
     stamps:
       future_tolerance_periods: 1.0  # A message stamped more than this many periods ahead of the receiver's clock is refused
     realtime:

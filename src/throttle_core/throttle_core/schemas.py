@@ -121,9 +121,10 @@ WATCHDOG = Param(
 RECOVER = Param(
     "watchdog.recover_within_s",
     0.25,
-    "A stale input is first a hold: the actuator drives the plate to the safe angle and "
-    "resumes, bumpless from the measured plate, on the next valid sample if that comes "
-    "within this time; a longer silence latches a trip. 0: every stale input trips",
+    "A stale input is first a hold: the actuator commands the safe angle at once and "
+    "resumes, bumpless from the safe angle it commanded (or the measured plate if more "
+    "closed), on the next valid sample if that comes within this time; a longer silence "
+    "latches a trip. 0: every stale input trips",
     low=0.0,
     high=5.0,
     read_only=True,
