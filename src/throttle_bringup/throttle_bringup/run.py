@@ -29,8 +29,6 @@ tripped, the engine stalled or samples were lost; the reasons are printed).
 from __future__ import annotations
 
 import argparse
-import ctypes
-import ctypes.util
 import fcntl
 import os
 import shutil
@@ -48,6 +46,7 @@ from throttle_bags.analysis import analyse_run
 from throttle_core.config import load_scenario
 from throttle_core.maps import MapError
 from throttle_core.parameters import ParameterError
+from throttle_nodes.process import die_with_parent
 
 from .graph import DEFAULT_NAMESPACE, Process, executable_path, plan, remappings, write_overrides
 
@@ -56,7 +55,6 @@ STOP_TIMEOUT_S = 10.0
 FAILURE_GRACE_S = 0.5
 #: Domains the runner picks from (Fast DDS uses domain ids up to 232).
 DOMAIN_RANGE = range(110, 230)
-_PR_SET_PDEATHSIG = 1
 
 
 def domain_in_use(domain: int) -> bool:
@@ -100,12 +98,6 @@ def choose_domain(start: int | None = None) -> tuple[int, object]:
             continue
         return domain, handle
     raise RuntimeError(f"no free ROS domain id in {DOMAIN_RANGE.start}-{DOMAIN_RANGE.stop - 1}")
-
-
-def _die_with_parent():
-    """In the child: receive SIGTERM when the runner goes, however it goes."""
-    libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
-    libc.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
 
 
 @dataclass
@@ -247,7 +239,7 @@ class GraphRunner:
                     stderr=subprocess.STDOUT,
                     env=self.env,
                     start_new_session=True,
-                    preexec_fn=_die_with_parent,
+                    preexec_fn=die_with_parent,
                 )
             self.running.append(Running(process, popen, log))
 

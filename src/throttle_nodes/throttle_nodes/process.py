@@ -19,6 +19,8 @@ shared (and the per-sample hops become in-process deliveries).
 from __future__ import annotations
 
 import argparse
+import ctypes
+import ctypes.util
 import gc
 import importlib
 import os
@@ -77,6 +79,23 @@ class _Stop:
             self.signal = signum
 
 
+_PR_SET_PDEATHSIG = 1
+
+
+def die_with_parent():
+    """Receive SIGTERM (a clean stop) when the parent process goes, however it goes.
+
+    Called first thing in every node process, so it holds however the node
+    was started: the runner (which also calls it between fork and exec),
+    ``ros2 run``, ``ros2 launch`` (which on SIGTERM exits without stopping
+    its processes: "using SIGTERM can result in orphaned processes").  A
+    controller left running without its supervisor, still commanding the
+    throttle, is what this prevents.
+    """
+    libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
+    libc.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
+
+
 def realtime_settings(classes, files) -> tuple:
     """(priority, cpus, lock_memory) of the process: its highest-priority node's, from the files.
 
@@ -125,8 +144,9 @@ def drain(executor, nodes):
 def run(classes, args=None) -> int:
     """Create ``classes`` (node classes) in one process and spin them; return the exit status."""
     args = list(sys.argv if args is None else args)
-    files = param_files_in(args)
     stop = _Stop()
+    die_with_parent()
+    files = param_files_in(args)
     gc_monitor = realtime.GcMonitor()
     # before rclpy starts its threads (DDS receive, timers): they inherit scheduler and CPUs
     settings = realtime_settings(classes, files)
@@ -174,6 +194,11 @@ def run(classes, args=None) -> int:
         if executor is not None:
             executor.shutdown(timeout_sec=1.0)
         rclpy.try_shutdown()
+        # stopping already: a later SIGINT/SIGTERM (ros2 launch forwards the Ctrl-C that the
+        # terminal also sent) must not kill the exit half-way.  Ignored, not handled: Python
+        # resets its own handlers to the default (death) while it finalizes, not SIG_IGN
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, signal.SIG_IGN)
     return code
 
 

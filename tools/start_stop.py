@@ -1,0 +1,199 @@
+#!/usr/bin/env python3
+"""Start and stop every node (``ros2 run``) and the graph (``ros2 launch``) as a ROS user does.
+
+``python tools/start_stop.py [--count 50] [--seconds 2] [--launch-seconds 6] [--domains 2]``
+
+Needs a ROS 2 Jazzy command line (``ros2``) and the built workspace sourced; it
+is a check of the packages on a ROS install, run on demand (the test suite
+does ten starts and stops with the plain-Python runner, ``tests/test_shutdown.py``).
+
+Each start runs for ``--seconds`` (the launch for ``--launch-seconds``, with
+``duration_s:=0``: until stopped), then gets SIGINT and SIGTERM in turn.
+SIGINT goes to the process group, as Ctrl-C in a terminal sends it (under
+``ros2 launch`` every node then gets it twice: from the terminal and from
+launch).  SIGTERM goes to the node itself (the child of ``ros2 run``, which
+does not forward it) or to ``ros2 launch`` (which stops its nodes), as a
+service manager or supervisor stops one process.  A
+stop is clean when the exit status is 0 (``ros2 launch`` ends itself with
+-15 on SIGTERM, by its design), the output has no ``Traceback``, ``FATAL``,
+``[ERROR]`` or "process has died", and within 10 s none of the processes it
+started is still running (``ros2 launch`` leaves them on SIGTERM, "using
+SIGTERM can result in orphaned processes"; the nodes end with their parent).
+Prints one line per executable and exits 1 if any stop was not clean.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+BAD = ("Traceback", "FATAL", "[ERROR]", "process has died")
+NODES = (
+    "sensor_filters",
+    "speed_reference",
+    "speed_surface",
+    "manifold_surface",
+    "adaptation",
+    "pi_controller",
+    "engine_plant",
+    "lifecycle_manager",
+)
+
+
+def _children(pid: int) -> list[int]:
+    try:
+        return [int(c) for c in Path(f"/proc/{pid}/task/{pid}/children").read_text().split()]
+    except OSError:
+        return []
+
+
+def _descendants(pid: int) -> list[int]:
+    out, todo = [], [pid]
+    while todo:
+        for child in _children(todo.pop()):
+            out.append(child)
+            todo.append(child)
+    return out
+
+
+def _alive(pid: int) -> bool:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().split()[2] != "Z"
+    except (OSError, IndexError):
+        return False
+
+
+def once(command: list[str], seconds: float, sig: int, env: dict) -> str | None:
+    """Start ``command`` in its own process group, stop it; None if clean, else why.
+
+    Clean: exit 0 (``ros2 launch`` on SIGTERM: its own -15, by design), no bad
+    line in the output, and within 10 s no process it started still running.
+    """
+    with tempfile.TemporaryFile("w+") as out:
+        proc = subprocess.Popen(
+            command, stdout=out, stderr=subprocess.STDOUT, env=env, start_new_session=True
+        )
+        time.sleep(seconds)
+        if proc.poll() is not None:
+            out.seek(0)
+            return f"ended by itself (exit {proc.returncode}): {out.read()[-200:]!r}"
+        started = _descendants(proc.pid)
+        if sig == signal.SIGINT:
+            os.killpg(proc.pid, sig)
+        else:
+            for pid in _targets(proc.pid, command):
+                os.kill(pid, sig)
+        try:
+            code = proc.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+            return f"did not stop within 30 s of {signal.Signals(sig).name}"
+        deadline = time.monotonic() + 10.0
+        while time.monotonic() < deadline and any(_alive(p) for p in started):
+            time.sleep(0.1)
+        left = [p for p in started if _alive(p)]
+        for pid in left:
+            os.kill(pid, signal.SIGKILL)
+        out.seek(0)
+        text = out.read()
+    name = signal.Signals(sig).name
+    if left:
+        return f"{name}: {len(left)} process(es) still running 10 s after it ended"
+    expected = -signal.SIGTERM if (sig == signal.SIGTERM and command[1] == "launch") else 0
+    bad = [b for b in BAD if b in text]
+    if code != expected or bad:
+        line = next((ln for ln in text.splitlines() if any(b in ln for b in BAD)), text[-160:])
+        return f"{name}: exit {code}, {bad}: {line.strip()[:160]}"
+    return None
+
+
+def _targets(pid: int, command: list[str]) -> list[int]:
+    """Who gets SIGTERM: the node under ``ros2 run``; ``ros2 launch`` itself."""
+    if command[1] != "run":
+        return [pid]
+    return _children(pid) or [pid]
+
+
+def run_many(name, command, count, seconds, env, results):
+    """``count`` starts and stops of ``command``, SIGINT and SIGTERM in turn; why each failed."""
+    failures = []
+    for i in range(count):
+        why = once(command, seconds, signal.SIGINT if i % 2 == 0 else signal.SIGTERM, env)
+        if why:
+            failures.append(why)
+    results[name] = failures
+
+
+def main(argv=None) -> int:
+    """Run the starts and stops; print a line per executable."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--count", type=int, default=50)
+    parser.add_argument("--seconds", type=float, default=2.0)
+    parser.add_argument("--launch-seconds", type=float, default=6.0)
+    parser.add_argument("--first-domain", type=int, default=171)
+    parser.add_argument("--domains", type=int, default=2, help="nodes started side by side")
+    parser.add_argument("--only", choices=("nodes", "launch"), help="default: both")
+    args = parser.parse_args(argv)
+    params = str(ROOT / "config" / "defaults.yaml")
+    bags = Path(tempfile.mkdtemp(prefix="start_stop_"))
+    base = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", THROTTLE_BAG_DIR=str(bags))
+    jobs = [
+        (
+            node,
+            ["ros2", "run", "throttle_nodes", node, "--ros-args", "--params-file", params],
+        )
+        for node in NODES
+    ]
+    jobs.append(("recorder", ["ros2", "run", "throttle_bags", "recorder"]))
+    results: dict = {}
+    started = time.monotonic()
+    if args.only == "launch":
+        jobs = []
+    for first in range(0, len(jobs), args.domains):
+        threads = []
+        for k, (name, command) in enumerate(jobs[first : first + args.domains]):
+            env = dict(base, ROS_DOMAIN_ID=str(args.first_domain + k))
+            t = threading.Thread(
+                target=run_many, args=(name, command, args.count, args.seconds, env, results)
+            )
+            t.start()
+            threads.append(t)
+        for t in threads:
+            t.join()
+    launch = [
+        "ros2",
+        "launch",
+        "throttle_bringup",
+        "throttle_graph.launch.py",
+        "duration_s:=0",
+    ]
+    if args.only != "nodes":
+        run_many(
+            "ros2 launch",
+            launch,
+            args.count,
+            args.launch_seconds,
+            dict(base, ROS_DOMAIN_ID=str(args.first_domain)),
+            results,
+        )
+    bad = 0
+    for name, failures in results.items():
+        bad += len(failures)
+        print(f"{name:20s} {args.count - len(failures)} of {args.count} stops clean")
+        for why in failures[:3]:
+            print(f"    {why}")
+    print(f"{time.monotonic() - started:.0f} s")
+    return 1 if bad else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
