@@ -7,8 +7,10 @@ Needs a ROS 2 Jazzy command line (``ros2``) and the built workspace sourced; it
 is a check of the packages on a ROS install, run on demand (the test suite
 does ten starts and stops with the plain-Python runner, ``tests/test_shutdown.py``).
 
-Each start runs for ``--seconds`` (the launch for ``--launch-seconds``, with
-``duration_s:=0``: until stopped), then gets SIGINT and SIGTERM in turn.
+Each start runs until it says it runs (a node's ``real-time:`` line, the
+launch's first ``health OK``), then ``--seconds`` more (the launch
+``--launch-seconds``, with ``duration_s:=0``: until stopped), then gets
+SIGINT and SIGTERM in turn, on domains leased as the runner leases them.
 SIGINT goes to the process group, as Ctrl-C in a terminal sends it (under
 ``ros2 launch`` every node then gets it twice: from the terminal and from
 launch).  SIGTERM goes to the node itself (the child of ``ros2 run``, which
@@ -34,7 +36,24 @@ import threading
 import time
 from pathlib import Path
 
+from throttle_bringup.domains import choose_domain
+
 ROOT = Path(__file__).resolve().parents[1]
+#: What a started node or launch says once it runs (stop signals before it are a start-up test)
+STARTED = {"run": "real-time:", "launch": "health OK"}
+#: Process groups started and not yet reaped (killed if this check is stopped)
+LIVE: set = set()
+
+
+def _abandon(signum, _frame):
+    for pgid in list(LIVE):
+        try:
+            os.killpg(pgid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+    os._exit(128 + signum)
+
+
 BAD = ("Traceback", "FATAL", "[ERROR]", "process has died")
 NODES = (
     "sensor_filters",
@@ -81,33 +100,49 @@ def once(command: list[str], seconds: float, sig: int, env: dict) -> str | None:
         proc = subprocess.Popen(
             command, stdout=out, stderr=subprocess.STDOUT, env=env, start_new_session=True
         )
-        time.sleep(seconds)
-        if proc.poll() is not None:
-            out.seek(0)
-            return f"ended by itself (exit {proc.returncode}): {out.read()[-200:]!r}"
-        started = _descendants(proc.pid)
-        if sig == signal.SIGINT:
-            os.killpg(proc.pid, sig)
-        else:
-            for pid in _targets(proc.pid, command):
-                os.kill(pid, sig)
+        LIVE.add(proc.pid)
         try:
-            code = proc.wait(timeout=30)
-        except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
-            return f"did not stop within 30 s of {signal.Signals(sig).name}"
-        deadline = time.monotonic() + 10.0
-        while time.monotonic() < deadline and any(_alive(p) for p in started):
-            time.sleep(0.1)
-        left = [p for p in started if _alive(p)]
-        for pid in left:
-            os.kill(pid, signal.SIGKILL)
+            return _stop(proc, out, command, seconds, sig)
+        finally:
+            if proc.poll() is None:  # this check interrupted: leave nothing behind
+                os.killpg(proc.pid, signal.SIGKILL)
+                proc.wait()
+            LIVE.discard(proc.pid)
+
+
+def _stop(proc, out, command: list[str], seconds: float, sig: int) -> str | None:
+    """Wait until ``proc`` runs, ``seconds`` more, signal it; None if it stopped cleanly."""
+    deadline = time.monotonic() + 60.0
+    while time.monotonic() < deadline and proc.poll() is None:
         out.seek(0)
-        text = out.read()
+        if STARTED[command[1]] in out.read():
+            break
+        time.sleep(0.05)
+    time.sleep(seconds)
+    if proc.poll() is not None:
+        out.seek(0)
+        return f"ended by itself (exit {proc.returncode}): {out.read()[-200:]!r}"
+    started = _descendants(proc.pid)
+    if sig == signal.SIGINT:
+        os.killpg(proc.pid, sig)
+    else:
+        for pid in _targets(proc.pid, command):
+            os.kill(pid, sig)
     name = signal.Signals(sig).name
+    try:
+        code = proc.wait(timeout=30)
+    except subprocess.TimeoutExpired:
+        return f"did not stop within 30 s of {name}"
+    deadline = time.monotonic() + 10.0
+    while time.monotonic() < deadline and any(_alive(p) for p in started):
+        time.sleep(0.1)
+    left = [p for p in started if _alive(p)]
+    for pid in left:
+        os.kill(pid, signal.SIGKILL)
     if left:
         return f"{name}: {len(left)} process(es) still running 10 s after it ended"
+    out.seek(0)
+    text = out.read()
     expected = -signal.SIGTERM if (sig == signal.SIGTERM and command[1] == "launch") else 0
     bad = [b for b in BAD if b in text]
     if code != expected or bad:
@@ -139,10 +174,11 @@ def main(argv=None) -> int:
     parser.add_argument("--count", type=int, default=50)
     parser.add_argument("--seconds", type=float, default=2.0)
     parser.add_argument("--launch-seconds", type=float, default=6.0)
-    parser.add_argument("--first-domain", type=int, default=171)
     parser.add_argument("--domains", type=int, default=2, help="nodes started side by side")
     parser.add_argument("--only", choices=("nodes", "launch"), help="default: both")
     args = parser.parse_args(argv)
+    for sig in (signal.SIGINT, signal.SIGTERM):  # stopped: kill what it started, then exit
+        signal.signal(sig, _abandon)
     params = str(ROOT / "config" / "defaults.yaml")
     bags = Path(tempfile.mkdtemp(prefix="start_stop_"))
     base = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", THROTTLE_BAG_DIR=str(bags))
@@ -158,10 +194,12 @@ def main(argv=None) -> int:
     started = time.monotonic()
     if args.only == "launch":
         jobs = []
+    leases = [choose_domain() for _ in range(args.domains)]  # free ones, held while this runs
+    domains = [d for d, _lock in leases]
     for first in range(0, len(jobs), args.domains):
         threads = []
         for k, (name, command) in enumerate(jobs[first : first + args.domains]):
-            env = dict(base, ROS_DOMAIN_ID=str(args.first_domain + k))
+            env = dict(base, ROS_DOMAIN_ID=str(domains[k]))
             t = threading.Thread(
                 target=run_many, args=(name, command, args.count, args.seconds, env, results)
             )
@@ -182,7 +220,7 @@ def main(argv=None) -> int:
             launch,
             args.count,
             args.launch_seconds,
-            dict(base, ROS_DOMAIN_ID=str(args.first_domain)),
+            dict(base, ROS_DOMAIN_ID=str(domains[0])),
             results,
         )
     bad = 0
