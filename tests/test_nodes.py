@@ -37,30 +37,42 @@ def ros():
 
 
 class Feed:
-    """Publish signal dicts on graph topics through the nodes' own codecs; collect outputs."""
+    """Publish signal dicts on graph topics through the nodes' own codecs; collect outputs.
 
-    def __init__(self, ros):
+    With ``node``, a publisher for each of its inputs is matched first: a sample's stamp is
+    taken after discovery, not before it (the node's stamp gate refuses a stamp three periods
+    old, which a busy machine's discovery between two topics of one sample can exceed).
+    """
+
+    def __init__(self, ros, node=None):
         self.ros = ros
         self.pubs, self.codecs, self.got = {}, {}, {}
+        for topic in node.spec.input_topics() if node is not None else ():
+            self._publisher(topic)
 
-    def send(self, topic, stamp, values):
+    def _publisher(self, topic):
         if topic not in self.pubs:
             self.codecs[topic] = itf.codec(topic)
             self.pubs[topic] = self.ros.node.create_publisher(
                 self.codecs[topic].msg_class, topic, itf.topic_qos(topic)
             )
             self.ros.spin_until(lambda: self.pubs[topic].get_subscription_count() > 0, 5.0)
-        self.pubs[topic].publish(self.codecs[topic].encode(stamp, values))
+        return self.pubs[topic]
+
+    def send(self, topic, stamp, values):
+        self._publisher(topic).publish(self.codecs[topic].encode(stamp, values))
 
     def collect(self, topic):
+        """The outputs on ``topic`` (a list that fills as they come); matched before it returns."""
         codec = itf.codec(topic)
         self.got[topic] = []
-        self.ros.node.create_subscription(
+        sub = self.ros.node.create_subscription(
             codec.msg_class,
             topic,
             lambda m: self.got[topic].append(codec.decode(m)),
             itf.topic_qos(topic),
         )
+        self.ros.spin_until(lambda: sub.get_publisher_count() > 0, 5.0)
         return self.got[topic]
 
     def now(self):
@@ -78,8 +90,8 @@ def test_sensor_filters_gas_law_and_filter(ros):
 
     V = 5 L from the map file, R = 287.05 J/(kg K); a = exp(-0.012/0.02) = 0.5488.
     """
-    ros.add(SensorFiltersNode(context=ros.context))
-    feed = Feed(ros)
+    node = ros.add(SensorFiltersNode(context=ros.context))
+    feed = Feed(ros, node)
     out = feed.collect("sensor_filters/state")
     start = feed.now()
     sensors(feed, start, 314.0, 48000.0, 300.0)
@@ -96,7 +108,7 @@ def test_sensor_filters_gas_law_and_filter(ros):
 def test_sensor_filters_invalid_measurement_is_nan_and_error(ros):
     """A NaN pressure gives a NaN sample (the actuator's cue to go safe) and ERROR, not a crash."""
     node = ros.add(SensorFiltersNode(context=ros.context))
-    feed = Feed(ros)
+    feed = Feed(ros, node)
     out = feed.collect("sensor_filters/state")
     sensors(feed, feed.now(), 314.0, float("nan"), 300.0)
     assert ros.spin_until(lambda: len(out) == 1)
@@ -109,7 +121,7 @@ def test_refused_messages_never_reach_the_core(ros):
     """A stamp an hour ahead, a JointState with 2 names and 1 value, an oversized message:
     refused and counted; a genuine sample right after is processed."""
     node = ros.add(SensorFiltersNode(context=ros.context))
-    feed = Feed(ros)
+    feed = Feed(ros, node)
     out = feed.collect("sensor_filters/state")
     now = feed.now()
     sensors(feed, now + 3600 * 10**9, 314.0, 48000.0, 300.0)
@@ -161,8 +173,8 @@ def test_speed_surface_on_reference_gives_load_torque(ros):
     With a constant preview of 50 rad/s^2 covering the advance (21 points, 0.24 s)
     the advanced acceleration is 50, so T_net_des = 0.35*50 + 67.7 = 85.2 N m.
     """
-    ros.add(SpeedSurfaceNode(context=ros.context))
-    feed = Feed(ros)
+    node = ros.add(SpeedSurfaceNode(context=ros.context))
+    feed = Feed(ros, node)
     out = feed.collect("speed_surface/state")
     w, start = 314.0, feed.now()
     feed.send("sensor_filters/state", start, filtered(w))
@@ -315,7 +327,7 @@ def test_actuator_lifecycle_trip_and_rearm(ros):
     Real time: every sample is stamped with the clock, as the plant stamps them.
     """
     node = ros.add(ManifoldSurfaceNode(context=ros.context))
-    feed = Feed(ros)
+    feed = Feed(ros, node)
     cmds = feed.collect("throttle/command")
 
     def sample(mass_des, plate_deg=37.0):
@@ -356,7 +368,7 @@ def test_actuator_holds_on_a_short_silence_and_trips_on_a_long_one(ros):
     Silent 0.6 s (> 0.036 + 0.25 s): a latched trip,
     the lifecycle in unconfigured, the reason naming the stale input."""
     node = ros.add(ManifoldSurfaceNode(context=ros.context))
-    feed = Feed(ros)
+    feed = Feed(ros, node)
     cmds = feed.collect("throttle/command")
     states = feed.collect("manifold_surface/state")
 
@@ -393,7 +405,7 @@ def test_a_sample_older_than_a_safe_command_is_refused(ros):
     the one it has; the next sample stamped after T enables the actuator again, one move (10.8
     deg) from the safe angle it last sent: 11.726 deg."""
     node = ros.add(ManifoldSurfaceNode(context=ros.context))
-    feed = Feed(ros)
+    feed = Feed(ros, node)
     cmds = feed.collect("throttle/command")
     node.trigger_configure()
     node.trigger_activate()
@@ -434,7 +446,7 @@ def test_adaptation_node_raises_ct_for_positive_s1(ros):
         )
     )
     assert node.core.ct.law == "modified"
-    feed = Feed(ros)
+    feed = Feed(ros, node)
     out = feed.collect("adaptation/estimates")
     sp = dict.fromkeys(TOPICS["speed_surface/state"].signals, 0.0)
     sp.update(s1_rad_s=5.0, torque_des_nm=67.7)
