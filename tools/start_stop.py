@@ -176,6 +176,9 @@ def main(argv=None) -> int:
     parser.add_argument("--launch-seconds", type=float, default=6.0)
     parser.add_argument("--domains", type=int, default=2, help="nodes started side by side")
     parser.add_argument("--only", choices=("nodes", "launch"), help="default: both")
+    parser.add_argument(
+        "--out", type=Path, help="also write the lines there (results/start_stop.txt: the README)"
+    )
     args = parser.parse_args(argv)
     for sig in (signal.SIGINT, signal.SIGTERM):  # stopped: kill what it started, then exit
         signal.signal(sig, _abandon)
@@ -224,12 +227,20 @@ def main(argv=None) -> int:
             results,
         )
     bad = 0
+    lines = [
+        f"{args.count} starts and stops each, SIGINT and SIGTERM in turn "
+        f"({'ros2 run' if args.only != 'launch' else ''}"
+        f"{', ' if args.only is None else ''}{'ros2 launch' if args.only != 'nodes' else ''}):"
+    ]
     for name, failures in results.items():
         bad += len(failures)
-        print(f"{name:20s} {args.count - len(failures)} of {args.count} stops clean")
-        for why in failures[:3]:
-            print(f"    {why}")
-    print(f"{time.monotonic() - started:.0f} s")
+        lines.append(f"{name:20s} {args.count - len(failures)} of {args.count} stops clean")
+        lines += [f"    {why}" for why in failures[:3]]
+    lines.append(f"{time.monotonic() - started:.0f} s")
+    print("\n".join(lines))
+    if args.out:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text("\n".join(lines) + "\n")
     return 1 if bad else 0
 
 
