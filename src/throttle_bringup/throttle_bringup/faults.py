@@ -209,9 +209,26 @@ def kill_node(name):
     return run
 
 
+def _published_by(data, before_ns: int) -> tuple[int, int]:
+    """(samples the plant had published, the stamp of its report): its last ``/diagnostics``
+    report stamped at or before ``before_ns`` (0 samples if there is none)."""
+    statuses = data["/diagnostics"].statuses if "/diagnostics" in data else []
+    reports = [
+        (int(round(stamp * 1e9)), int(values["sample"]))
+        for stamp, name, _level, _message, values in statuses
+        if name.endswith("engine_plant") and "sample" in values and stamp * 1e9 <= before_ns
+    ]
+    if not reports:
+        return 0, before_ns
+    until, count = max(reports)
+    return count, until
+
+
 def recorder_stop(sig):
     """SIGTERM or SIGKILL the recorder 2.5 s into a 4 s real-time run (files split every
-    second): at least 80 samples are then due in the bag either way (1.3 s after a SIGKILL)."""
+    second).  Due in the bag: what the plant had published by its last report (1 Hz) before
+    2.3 s (SIGTERM: at least 1.3 s of samples, over 80) or 1.3 s (SIGKILL: the last flush; at
+    least 0.3 s of samples, over 20)."""
 
     def run(folder, grouping, realtime=False):
         stopped = {}
@@ -238,14 +255,15 @@ def recorder_stop(sig):
         listed = yaml.safe_load((Path(folder) / "bag" / "metadata.yaml").read_text())[
             "rosbag2_bagfile_information"
         ]["relative_file_paths"]
-        # Every sample stamped (real time: the wall clock) more than 0.2 s before the stop (the
-        # recorder's queue on a busy machine) must be in the bag; after a SIGKILL, those before
-        # the last flush (the bag writer flushes every second) and the 0.2 s: 1.2 s before it.
+        # Every sample the plant published more than 0.2 s before the stop (the recorder's queue
+        # on a busy machine) must be in the bag; after a SIGKILL, those before the last flush
+        # (the bag writer flushes every second) and the 0.2 s: 1.2 s before it.  How many the
+        # plant had published is its own count, on its last report before then (a plant that the
+        # machine stalled published fewer samples than the time would give).
         stamps = data["engine/ground_truth"].stamp_ns
         before = stopped["ns"] - int((1.2 if sig == signal.SIGKILL else 0.2) * 1e9)
-        first = int(stamps[0]) if count else before
-        need = max(int((before - first) / 12e6), 0)
-        kept = int(np.sum(stamps <= before))
+        need, until = _published_by(data, before)
+        kept = int(np.sum(stamps <= until))
         reported = any("recorder" in f for f in result.failures)
         return {
             "safe_cmd_ms": math.nan,
@@ -253,7 +271,7 @@ def recorder_stop(sig):
             "armed": True,
             "data_lost": f"{count} samples kept ({kept} of the {need} due), "
             f"{len(listed)} file(s) listed",
-            "pass": kept >= need and need > 80 and reported,
+            "pass": kept >= need and need > (80 if sig == signal.SIGTERM else 20) and reported,
             "note": "the runner reported the stop" if reported else "stop NOT reported",
         }
 
