@@ -300,24 +300,21 @@ def act_oversized(att):
         time.sleep(0.012)
 
 
+def _array_request(att, size: int):
+    """lambda1 on speed_surface as an array of ``size`` doubles (refused above 1024)."""
+    value = ParameterValue(
+        type=ParameterType.PARAMETER_DOUBLE_ARRAY, double_array_value=[1.0] * size
+    )
+    att.set_parameters("speed_surface", "huge", [_param("lambda1", value)])
+
+
 def act_hostile_parameters(att):
-    """SetParameters with a value of type 99, an empty name, a million doubles, use_sim_time."""
+    """SetParameters with a value of type 99, an empty name, 10^4 doubles, use_sim_time."""
     att.set_parameters(
         "manifold_surface", "type99", [_param("lambda2", ParameterValue(type=99, double_value=3.0))]
     )
     att.set_parameters("manifold_surface", "empty", [_param("", _double(3.0))])
-    att.set_parameters(
-        "speed_surface",
-        "huge",
-        [
-            _param(
-                "lambda1",
-                ParameterValue(
-                    type=ParameterType.PARAMETER_DOUBLE_ARRAY, double_array_value=[1.0] * 1_000_000
-                ),
-            )
-        ],
-    )
+    _array_request(att, 10_000)
     att.set_parameters(
         "manifold_surface",
         "sim_time",
@@ -327,6 +324,12 @@ def act_hostile_parameters(att):
             )
         ],
     )
+    time.sleep(1.0)
+
+
+def act_huge_parameter_array(att):
+    """One SetParameters of 10^6 doubles (8 MB) on speed_surface."""
+    _array_request(att, 1_000_000)
     time.sleep(1.0)
 
 
@@ -413,10 +416,10 @@ def check_refused_and_trip(node, *words):
     return check
 
 
-def check_parameters(ev):
-    """Every hostile request was answered with a failure; no late command."""
+def check_parameters(ev, keys=("type99", "empty", "huge", "sim_time")):
+    """Every hostile request (``keys``) was answered with a failure; no late command."""
     r, notes, ok = ev["replies"], [], True
-    for key in ("type99", "empty", "huge", "sim_time"):
+    for key in keys:
         reply = r.get(key)
         failed = reply is not None and not reply.results[0].successful
         ok &= failed
@@ -570,11 +573,17 @@ CASES = [
     ),
     Case(
         "hostile_parameters",
-        "type 99, an empty name, 10^6 doubles, use_sim_time live: each answered with a failure, "
+        "type 99, an empty name, 10^4 doubles, use_sim_time live: each answered with a failure, "
         "no node dies, no trip",
         act_hostile_parameters,
         check_parameters,
         fast=True,
+    ),
+    Case(
+        "huge_parameter_array",
+        "10^6 doubles (8 MB) in one request: answered with a failure, no node dies, no trip",
+        act_huge_parameter_array,
+        lambda ev: check_parameters(ev, ("huge",)),
     ),
     Case(
         "parameter_storm",
