@@ -5,7 +5,8 @@ baseline) are :class:`ActuatorNode`\\ s, ROS 2 managed nodes:
 
 * **configure** validates the parameters and builds the core;
 * **activate** arms the actuator: the next valid sample enables it, the
-  stepper starting from the measured plate (bumpless);
+  stepper starting from the measured plate (bumpless), or from its last
+  command where that is more closed (the driver follows the command);
 * **deactivate** disables it: every sample is answered with the stepper's
   way to the safe angle (an inactive actuator holds the plate closed, it does
   not go silent);
@@ -14,8 +15,9 @@ baseline) are :class:`ActuatorNode`\\ s, ROS 2 managed nodes:
   node has sent no command for about as long, so the throttle driver's own
   timeout (the same 3 periods) is closing the plate, and a walk from the
   stepper's last position would open it again; a valid sample within
-  ``watchdog.recover_within_s`` enables the actuator again, bumpless from the
-  measured plate (a source that paused a moment, not one that failed);
+  ``watchdog.recover_within_s`` enables the actuator again, from the more
+  closed of its last command and the measured plate (a source that paused a
+  moment, not one that failed);
 * a **trip** (a non-finite or implausible input, a hold that outlasts
   ``watchdog.recover_within_s``, a second publisher on ``throttle/command``)
   is an error transition: ``deactivate`` fails with
