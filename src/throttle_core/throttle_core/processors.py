@@ -486,7 +486,9 @@ class _ActuatorCore(Core):
     state_topic = ""
 
     def safe_outputs(self) -> dict:
-        """One period of the stepper towards the safe angle, without a sample (stale inputs)."""
+        """The safe angle at once, without a sample (stale inputs: by then the driver's own
+        timeout is closing the plate, and a walk from the stepper's last angle would open it)."""
+        self.stepper.reset()
         command = self.stepper.update(NAN, False)
         self.commanded = True
         state = nan_signals(self.state_topic)

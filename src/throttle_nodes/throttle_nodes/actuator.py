@@ -213,7 +213,6 @@ class ActuatorNode(CoreNode, LifecycleNode):
                     )
             if now - self._last_safe_ns >= self.period_ns:
                 self._last_safe_ns = now
-                self.core.stepper.reset()  # the safe angle at once (see the module)
                 self.publish_outputs(now, self.core.safe_outputs())
         self._condition = None
         for topic, lagged in self.sampler.inputs.items():

@@ -19,8 +19,6 @@ shared (and the per-sample hops become in-process deliveries).
 from __future__ import annotations
 
 import argparse
-import ctypes
-import ctypes.util
 import gc
 import importlib
 import os
@@ -92,8 +90,7 @@ def die_with_parent():
     controller left running without its supervisor, still commanding the
     throttle, is what this prevents.
     """
-    libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
-    libc.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
+    realtime.libc().prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
 
 
 def realtime_settings(classes, files) -> tuple:

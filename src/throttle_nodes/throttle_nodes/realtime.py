@@ -28,6 +28,11 @@ import time
 MCL_CURRENT, MCL_FUTURE = 1, 2
 
 
+def libc():
+    """The C library, for the calls Python's ``os`` lacks (``mlockall``, ``prctl``)."""
+    return ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
+
+
 def _cpus(text: str) -> set[int]:
     return {int(c) for c in text.split(",") if c.strip()}
 
@@ -60,8 +65,7 @@ def apply(priority: int, cpus: str = "", lock_memory: bool = True) -> dict:
             os.sched_setaffinity(0, wanted)
             report["cpus"] = f"pinned to {sorted(wanted)}"
     if lock_memory:
-        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
-        if libc.mlockall(MCL_CURRENT | MCL_FUTURE) == 0:
+        if libc().mlockall(MCL_CURRENT | MCL_FUTURE) == 0:
             report["memory"] = "locked (mlockall)"
         else:
             report["memory"] = f"not locked: {os.strerror(ctypes.get_errno())} (RLIMIT_MEMLOCK?)"
