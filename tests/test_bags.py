@@ -11,11 +11,11 @@ from rosgraph_msgs.msg import Clock
 
 import yaml
 
-from throttle_bags.analysis import run_metrics
+from throttle_bags.analysis import run_metrics, samples_published
 from throttle_bags.bagio import BagWriter
 from throttle_bags.offline_bag import write_offline_bag
 from throttle_bags.play import BagPlayer
-from throttle_bags.reader import aligned, read_bag
+from throttle_bags.reader import Signals, aligned, read_bag
 from throttle_bags.rerun import rerun
 from throttle_bringup.paper import generate
 from throttle_core import metrics as m
@@ -252,3 +252,28 @@ def test_figure_command_on_one_scenario(tmp_path):
     expected = m.tracking_error(off.t, off.speed, off.speed_des, 1.0)
     assert graph["rms_rpm"] == pytest.approx(float(expected["rms_rpm"]), abs=1e-9)
     assert graph["peak_rpm"] == pytest.approx(float(expected["peak_rpm"]), abs=1e-9)
+
+
+def test_samples_published_as_far_as_the_bag_can_tell():
+    """A bag that holds fewer samples than the plant published lost some.  In lock-step
+    (``/clock`` recorded) sample k is stamped k h, so with samples 0..9 and 50..99 recorded
+    (h = 12 ms) the plant published at least 100 (the last k, 99, plus one), whatever its
+    report says; its own count in its last /diagnostics report (here 120) is a bound too; in
+    real time, where stamps are the wall clock and a stalled graph skips samples rather than
+    losing them, only the report and the count recorded (60) are."""
+    h_ns = 12_000_000
+    stamps = np.concatenate([np.arange(10), np.arange(50, 100)]) * h_ns
+    truth = Signals("sensor_msgs/msg/JointState", stamps, stamps)
+    clock = Signals("rosgraph_msgs/msg/Clock", stamps, stamps)
+    diagnostics = Signals(
+        "diagnostic_msgs/msg/DiagnosticArray",
+        np.array([0]),
+        np.array([0]),
+        statuses=[(0, "/throttle/engine_plant", 0, "running", {"sample": "20"})],
+    )
+    lockstep = {"engine/ground_truth": truth, "/clock": clock, "/diagnostics": diagnostics}
+    assert samples_published(lockstep, 0.012) == 100
+    diagnostics.statuses.append((1, "/throttle/engine_plant", 0, "done", {"sample": "120"}))
+    assert samples_published(lockstep, 0.012) == 120
+    realtime = {"engine/ground_truth": truth, "/diagnostics": Signals("d", stamps[:0], stamps[:0])}
+    assert samples_published(realtime, 0.012) == 60

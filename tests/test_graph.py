@@ -1,6 +1,9 @@
 """Whole-graph tests: the real node processes in lock-step, asserted from the recorded bag."""
 
+import os
+import signal
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -8,7 +11,7 @@ import rclpy
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 
-from throttle_bags.analysis import outcome
+from throttle_bags.analysis import analyse_run, diagnostics_summary, outcome
 from throttle_bags.reader import aligned, read_bag
 from throttle_bringup.run import GraphRunner
 from throttle_core import registry
@@ -61,10 +64,17 @@ def test_every_topic_once_per_sample(runs):
     expected = np.arange(SAMPLES, dtype=np.int64) * 12_000_000
     names = registry.node_names("sliding")
     for topic in registry.TOPICS:
-        if topic.startswith("/") or not registry.publishers(topic, names):
+        if topic.startswith("/") or topic == "recorder/progress":
+            continue
+        if not registry.publishers(topic, names):
             continue
         assert topic in data, f"{topic} not recorded"
         np.testing.assert_array_equal(data[topic].stamp_ns, expected, err_msg=topic)
+    # the recorder's pacing reports: every PROGRESS_EVERY-th clock it wrote, i.e. the clocks of
+    # samples 9, 19, ... (10 j - 1 for j = 1 .. 16 in 167 samples), each stamped as its clock
+    every = registry.PROGRESS_EVERY
+    progress = np.arange(every - 1, SAMPLES, every, dtype=np.int64) * 12_000_000
+    np.testing.assert_array_equal(data["recorder/progress"].stamp_ns, progress)
     reporters = {s[1].rsplit("/", 1)[-1] for s in data["/diagnostics"].statuses}
     assert set(names) <= reporters
     assert outcome(aligned(data), "sliding")["ok"]
@@ -222,7 +232,72 @@ def test_two_vehicles_share_a_domain(tmp_path, lockstep):
         if lockstep:
             assert outcome(run, "sliding")["ok"], name
             for topic, signals in offline.items():
-                for signal, values in signals.items():
+                for sig, values in signals.items():
                     np.testing.assert_array_equal(
-                        run[topic][signal], values, err_msg=f"{name} {topic} {signal}"
+                        run[topic][sig], values, err_msg=f"{name} {topic} {sig}"
                     )
+
+
+@pytest.mark.parametrize("waited", [True, False], ids=["waited", "given_up"])
+def test_a_frozen_recorder_slows_lockstep_and_loses_nothing(tmp_path, waited):
+    """In lock-step the plant runs at most RECORDER_LAG (10) samples ahead of the recorder's
+    progress (reported every 5 samples), so no writer (100 samples deep) overwrites a sample
+    the recorder has not taken, and the recorder's receive queue is not flooded either.  The
+    recorder is frozen (SIGSTOP) 0.3 s into a 5 s run (417 samples):
+
+    * for 1 s, less than ``lockstep_timeout_s`` (2 s): the plant waits, and the bag holds every
+      one of the 417 samples of each topic.  Without the pacing the plant (a few hundred
+      samples a second here) publishes far more than 100 samples into the frozen recorder
+      (117 of 417 recorded in one such run).
+    * until the plant has exited: the plant waits 2 s, then says it stops waiting and runs to
+      the end; all it published after the freeze is gone with its writers, and the run's
+      analysis says so: fewer samples recorded than the plant's own count (417).
+    """
+    samples = int(round(5.0 / 0.012))  # 417
+    thawed = threading.Event()
+
+    def freeze(runner):
+        pid = runner.process("recorder").popen.pid
+        plant = runner.process("engine_plant").popen
+        os.kill(pid, signal.SIGSTOP)
+
+        def thaw():
+            deadline = time.monotonic() + (1.0 if waited else 60.0)
+            while time.monotonic() < deadline and (waited or plant.poll() is None):
+                time.sleep(0.02)
+            os.kill(pid, signal.SIGCONT)
+            thawed.set()
+
+        threading.Thread(target=thaw, daemon=True).start()
+
+    runner = GraphRunner(
+        SCENARIO,
+        out=tmp_path,
+        extra_params={"engine_plant": {"duration_s": 5.0}},
+        domain=new_domain(),
+    )
+    result = runner.run(timeout_s=180, actions=[(0.3, freeze)])
+    assert thawed.wait(60)
+    assert result.ok, result.failures
+    data = read_bag(result.bag)
+    log = result.plant_log.read_text()
+    assert result.samples == samples, log[-300:]
+    verdict = analyse_run(
+        result.folder, load_scenario(SCENARIO), figure=False, published=result.samples
+    )["outcome"]
+    if waited:
+        every = np.arange(samples, dtype=np.int64) * 12_000_000
+        for topic in ("engine/speed", "engine/ground_truth", "throttle/command", "/clock"):
+            missing = np.setdiff1d(every, data[topic].stamp_ns) // 12_000_000
+            assert missing.size == 0, (topic, "samples not recorded", missing)
+        assert verdict["ok"], verdict["reasons"]
+        plant = diagnostics_summary(data)["engine_plant"]
+        assert int(plant["recorder_waits"]) >= 1, "the plant never waited: nothing was tested"
+        assert "no longer waiting" not in log
+    else:
+        assert "no longer waiting" in log
+        recorded = len(data["engine/ground_truth"])
+        assert recorded < samples
+        assert f"{recorded} of {samples} samples recorded" in verdict["reasons"]
+        # (the bag alone may not know the tail was lost: if the plant exits before the
+        # recorder thaws, the writers' history goes with it; the runner's count tells)

@@ -147,6 +147,19 @@ def outcome(run, controller: str = "sliding", expected_samples: int | None = Non
     }
 
 
+def samples_published(data: dict, period_s: float) -> int:
+    """How many samples the plant published, as far as the bag can tell (a bag holding fewer
+    lost some): the plant's own count in its last report (the final one at the end of a finite
+    run, if it reached the bag) and, in lock-step (``/clock`` recorded), where sample k is
+    stamped k h, the last recorded k + 1, so samples lost before the end show even when the
+    final report was lost with them."""
+    count = int(float(diagnostics_summary(data).get("engine_plant", {}).get("sample", 0)))
+    truth = data["engine/ground_truth"]
+    if "/clock" in data and len(truth):
+        count = max(count, round(int(truth.stamp_ns[-1]) / (period_s * 1e9)) + 1)
+    return max(count, len(truth))
+
+
 def diagnostics_summary(data: dict) -> dict:
     """The last diagnostic status of each node: level, message and values."""
     out = {}
@@ -184,17 +197,24 @@ def table_row(source: str, metrics: dict) -> dict:
     }
 
 
-def analyse_run(folder, scenario, print_table: bool = True, figure: bool = True) -> dict:
-    """Read ``folder/bag``; write ``folder/metrics.json`` and the figure; print the error table."""
+def analyse_run(
+    folder, scenario, print_table: bool = True, figure: bool = True, published: int | None = None
+) -> dict:
+    """Read ``folder/bag``; write ``folder/metrics.json`` and the figure; print the error table.
+
+    ``published``: the samples the plant says it published (its log; the runner passes it),
+    where the bag cannot tell (a recorder that lost the run's tail)."""
     folder = Path(folder)
     data = read_bag(folder / "bag")
     run = aligned(data, scenario)
     metrics = run_metrics(run, scenario)
+    diag = diagnostics_summary(data)
     metrics["outcome"] = outcome(
-        run, scenario.controller, expected_samples=len(data["engine/ground_truth"])
+        run,
+        scenario.controller,
+        expected_samples=max(published or 0, samples_published(data, scenario.sample_period)),
     )
     metrics["topics"] = {topic: len(sig) for topic, sig in sorted(data.items())}
-    diag = diagnostics_summary(data)
     if "engine_plant" in diag:
         metrics["timing"] = {
             k: float(v)

@@ -11,6 +11,11 @@ as they arrive (no deserialisation), stamped with the receive time of the
 node's clock (sim time under ``use_sim_time``), with the publishers' QoS in
 the metadata.
 
+In lock-step it republishes every ``registry.PROGRESS_EVERY``-th ``/clock``
+message it has written on ``recorder/progress`` (the bytes as received): the
+plant, which waits for it, then never runs further ahead than the writers'
+history holds, so a starved recorder slows the run and loses nothing.
+
 The bag (:class:`throttle_bags.bagio.BagWriter`) is one folder with one
 ``metadata.yaml`` and a new file every ``split_duration_s``; SIGINT/SIGTERM
 close it completely, after taking what had already reached the process (for at most 0.5 s);
@@ -31,7 +36,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from throttle_core.registry import TOPICS
+from throttle_core.registry import PROGRESS_EVERY, TOPICS
 from throttle_core.timing import ERROR, OK
 from throttle_nodes import interfaces as itf
 from throttle_nodes.base import ConfigurationError, NodeBase
@@ -85,8 +90,13 @@ class RecorderNode(NodeBase, Node):
             raise ConfigurationError(
                 f"recorder: cannot write the bag {self.folder}: {exc}"
             ) from None
+        self._progress = self.create_publisher(
+            itf.codec(itf.PROGRESS).msg_class, itf.PROGRESS, itf.writer_qos(itf.PROGRESS)
+        )
+        self._clocks = 0
         for name, topic in TOPICS.items():
             self._subscribe_known(name, topic)
+        self._clock_topic = self._known.get(itf.CLOCK)
         self.create_timer(
             p["discovery_period_s"],
             self.discovery_callback,
@@ -188,6 +198,10 @@ class RecorderNode(NodeBase, Node):
         if len(data) > self.params["max_message_bytes"]:
             return self.refuse(topic, "oversized, not recorded")
         self.bag.write(topic, self.get_clock().now().nanoseconds, data)
+        if topic == self._clock_topic:
+            self._clocks += 1
+            if self._clocks % PROGRESS_EVERY == 0:
+                self._progress.publish(data)
 
     def diagnostic_values(self) -> dict:
         """Messages, topics and the file being written."""

@@ -652,12 +652,17 @@ def evidence(result, att, case, scenario, times) -> dict:
     stamps = data["engine/ground_truth"].stamp_ns
     applied = run.signal("engine/ground_truth", "command_rad")
     closed = math.radians(0.926) + 1e-9
-    own = np.nan_to_num(run.signal("manifold_surface/state", "command_rad"), nan=closed)
-    # the plate follows over [t_k, t_k+1] what the driver took last (recorded at k+1): the
-    # actuator's command for sample k or, if that came late, one of the two before it
-    allowed = np.fmax.reduce([own, np.roll(own, 1), np.roll(own, 2)])
-    allowed[:2] = own[:2]
-    opened = applied[1:] - np.fmax(allowed[:-1], closed)
+    own = run.signal("manifold_surface/state", "command_rad")
+    # the plate follows over [t_k, t_k+1] what the driver took at tick k (recorded at k+1): a
+    # command stamped at most its timeout (3 periods) before the tick, or the one it took a
+    # tick before, held one missed tick (ThrottleDriver.tick): the actuator's command for one
+    # of samples k-4 .. k.  A sample the actuator skipped (a stall: no state recorded) allows
+    # nothing; only if all of them are missing is the allowed plate the closed one.
+    window = int(scenario.params["engine_plant"]["watchdog.timeout_periods"]) + 2
+    allowed = np.fmax.reduce(
+        [np.concatenate([np.full(i, np.nan), own[: own.size - i]]) for i in range(window)]
+    )
+    opened = applied[1:] - np.fmax(np.nan_to_num(allowed[:-1], nan=closed), closed)
     # before its first command the plate is where the plant started it, commanded by nobody
     commanded = np.isfinite(run.signal("manifold_surface/state", "command_rad"))
     opened = opened[commanded[:-1].cumsum() > 0] if commanded.any() else opened[:0]

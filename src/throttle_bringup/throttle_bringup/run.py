@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -78,6 +79,13 @@ class RunResult:
     domain: int | None = None
     #: wall time from the plant's first sample to its exit [s]
     loop_s: float | None = None
+    #: samples the plant published, from its log's "run complete: N samples" (None: no end)
+    samples: int | None = None
+
+    @property
+    def plant_log(self) -> Path | None:
+        """The log of the process hosting the plant (None without a plant)."""
+        return next((p.log for p in self.processes if "engine_plant" in p.process.nodes), None)
 
 
 def cpu_seconds(pid: int) -> float:
@@ -314,7 +322,7 @@ class GraphRunner:
         for proc in self.running:
             if "recorder" in proc.process.nodes and proc.returncode not in (0, None):
                 failures.append(f"recorder exited with status {proc.returncode} (log: {proc.log})")
-        return RunResult(
+        result = RunResult(
             not failures,
             self.folder,
             self.bag,
@@ -325,14 +333,22 @@ class GraphRunner:
             self.domain,
             self.loop_s,
         )
+        if result.plant_log is not None:
+            found = re.search(r"run complete: (\d+) samples", _read(result.plant_log))
+            result.samples = int(found.group(1)) if found else None
+        return result
+
+
+def _read(path: Path) -> str:
+    try:
+        return path.read_text()
+    except OSError:
+        return ""
 
 
 def log_says(path: Path, text: str) -> bool:
     """Does the log file at ``path`` contain ``text`` (False while it does not exist)?"""
-    try:
-        return text in path.read_text()
-    except OSError:
-        return False
+    return text in _read(path)
 
 
 def _tail(path: Path, lines: int = 5) -> str:
@@ -426,7 +442,7 @@ def main(argv=None) -> int:
         return 1
     if args.no_analysis:
         return 0
-    metrics = analyse_run(result.folder, scenario, print_table=True)
+    metrics = analyse_run(result.folder, scenario, print_table=True, published=result.samples)
     return 0 if metrics["outcome"]["ok"] else 3
 
 

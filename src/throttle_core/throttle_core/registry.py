@@ -51,6 +51,14 @@ QOS = {
 #: about 0.1 s of wall time beside a lock-step graph lost 20 samples of every topic at 10).
 WRITER_DEPTH = 100
 
+#: Lock-step pacing of the plant by the recorder (``recorder/progress``): the recorder reports
+#: the newest sample time it holds every :data:`PROGRESS_EVERY` samples, and the plant publishes
+#: sample k only when that report is at most :data:`RECORDER_LAG` samples behind.  So no writer
+#: ever holds more than ``RECORDER_LAG + PROGRESS_EVERY`` = 50 samples the recorder has not
+#: taken, half of :data:`WRITER_DEPTH`: however starved the recorder, a lock-step bag loses none.
+PROGRESS_EVERY = 5
+RECORDER_LAG = 10
+
 
 @dataclass(frozen=True)
 class Topic:
@@ -247,6 +255,16 @@ TOPICS = {
             joint=THROTTLE_PLATE,
         ),
         Topic(
+            "recorder/progress",
+            CLOCK_MSG,
+            "clock",
+            (),
+            "state",
+            "the newest sample time the recorder has received; in lock-step the plant runs at "
+            f"most {RECORDER_LAG} samples ahead of it",
+            rate=f"every {PROGRESS_EVERY} samples, lock-step only",
+        ),
+        Topic(
             "/clock",
             CLOCK_MSG,
             "clock",
@@ -275,7 +293,8 @@ TOPICS = {
 class Input:
     """An input of a node: ``sample`` inputs are matched by stamp (all of sample k, then the
     node runs), a ``lagged`` input is the value of the previous sample (waited for in
-    lock-step), a ``trigger`` starts the node's sample on its own."""
+    lock-step), a ``trigger`` starts the node's sample on its own, an ``event`` is taken as it
+    comes, a ``pacing`` input is optional (read only when its publisher is in the run)."""
 
     topic: str
     kind: str = "sample"
@@ -331,7 +350,7 @@ NODES = {
             "EnginePlantNode",
             "plant",
             schemas.ENGINE_PLANT,
-            inputs=(Input("throttle/command", "event"),),
+            inputs=(Input("throttle/command", "event"), Input("recorder/progress", "pacing")),
             outputs=(
                 "engine/speed",
                 "engine/throttle_position",
@@ -447,6 +466,7 @@ NODES = {
             "RecorderNode",
             "recorder",
             schemas.RECORDER,
+            outputs=("recorder/progress",),
             description="every topic of the graph into a rosbag2 bag",
         ),
         NodeSpec(

@@ -524,7 +524,7 @@ class NodeBase:
         has (``matched.<topic>``).  Both ends match on their own in DDS; a writer that has
         matched a reader whose side has not matched it yet sends samples the reader drops."""
         out = {}
-        for topic in self.spec.input_topics():
+        for topic in (i.topic for i in self.spec.inputs if i.kind != "pacing"):
             sub = self._input_subs.get(topic)
             out[f"heard.{topic}"] = (
                 sub.get_publisher_count()

@@ -23,7 +23,12 @@ transient-local replay is needed.
 Timing follows ``use_sim_time`` (set once, in ``/**``): true is lock-step
 (deterministic): sample k+1 is computed only when the command for sample k
 has arrived or ``lockstep_timeout_s`` of wall time has passed (then the
-driver holds the last command, and springs closed after its timeout); false
+driver holds the last command, and springs closed after its timeout), and,
+when the recorder is one of ``start_nodes``, only while the recorder's
+``recorder/progress`` is at most ``registry.RECORDER_LAG`` samples behind (so
+a starved recorder slows the run instead of losing samples; if it reports
+nothing for ``lockstep_timeout_s`` the plant stops waiting for it and says
+so); false
 is real time: a steady-clock timer samples every ``sample_period_s``.  The run
 ends after ``duration_s`` (0: until stopped) and the process exits.
 
@@ -39,6 +44,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 
 from throttle_core import registry
+from throttle_core.registry import RECORDER_LAG
 from throttle_core.config import load_maps
 from throttle_core.maps import MapError
 from throttle_core.parameters import ParameterError
@@ -84,6 +90,13 @@ class EnginePlantNode(NodeBase, LifecycleNode):
         self.subscribe_checked(itf.COMMAND, self._command_callback)
         self.guard_publishers(itf.COMMAND, self._second_commander)
         self.start_nodes = [n.strip() for n in self.params["start_nodes"].split(",") if n.strip()]
+        # lock-step pacing by the recorder (module docstring)
+        self.subscribe_checked(itf.PROGRESS, self._progress_callback)
+        self._paced = self.lockstep and "recorder" in self.start_nodes
+        self._recorded_ns = -1  # the newest sample time the recorder reported
+        self._pacing_since: float | None = None  # wall time the plant began to wait for it
+        self.recorder_waits = 0
+        self.recorder_wait_s = 0.0
         self._reports: dict = {}
         self._diag_sub = None
         self._gate_timer = self._sample_timer = None
@@ -202,6 +215,8 @@ class EnginePlantNode(NodeBase, LifecycleNode):
             )
             if pub.get_subscription_count() < need:
                 missing.append(f"{topic} matched {pub.get_subscription_count()} of {need}")
+        if self._paced and self._input_subs[itf.PROGRESS].get_publisher_count() < 1:
+            missing.append(f"{itf.PROGRESS} not heard")
         return missing
 
     def _gate_callback(self):
@@ -318,13 +333,45 @@ class EnginePlantNode(NodeBase, LifecycleNode):
             return
         self._waiting_since = time.monotonic()
         if self.lockstep:
-            self.publish_sample()
+            self._next_sample()
+
+    def _next_sample(self):
+        """Lock-step: publish the next sample, unless the recorder is too far behind (then its
+        next progress report, or the watchdog after ``lockstep_timeout_s``, publishes it)."""
+        if self._paced and self._now() - self._recorded_ns > RECORDER_LAG * self.core.h_ns:
+            if self._pacing_since is None:
+                self._pacing_since = time.monotonic()
+                self.recorder_waits += 1
+            return
+        if self._pacing_since is not None:
+            self.recorder_wait_s += time.monotonic() - self._pacing_since
+            self._pacing_since = None
+        self.publish_sample()
+
+    def _progress_callback(self, stamp, _values):
+        self._recorded_ns = max(self._recorded_ns, stamp)
+        if self._pacing_since is not None and self.running:
+            self._next_sample()
 
     def _finish(self):
         self.finished = True
 
     def _lockstep_watchdog(self):
-        if not (self.lockstep and self.running) or self._answered:
+        if not (self.lockstep and self.running):
+            return
+        if self._pacing_since is not None:
+            if time.monotonic() - self._pacing_since > self.params["lockstep_timeout_s"]:
+                self._paced = False
+                self._status = (
+                    WARN,
+                    f"the recorder reported no progress for "
+                    f"{self.params['lockstep_timeout_s']:.2f} s: no longer waiting for it, "
+                    "the bag may miss samples",
+                )
+                self.get_logger().warning(self._status[1])
+                self._next_sample()
+            return
+        if self._answered:
             return
         if time.monotonic() - self._sample_wall > self.params["lockstep_timeout_s"]:
             self.get_logger().error(
@@ -360,6 +407,8 @@ class EnginePlantNode(NodeBase, LifecycleNode):
         """Loop figures plus the driver's view of the commands."""
         values = super().diagnostic_values()
         values.update(sample=self.k, missed_commands=self.missed, lifecycle=self.lifecycle_state)
+        if self._paced or self.recorder_waits:
+            values.update(recorder_waits=self.recorder_waits, recorder_wait_s=self.recorder_wait_s)
         if self.core is not None:
             values["limp_home"] = self.core.driver.limp_home
             values.update(

@@ -35,6 +35,7 @@ MAX_BYTES = 16384
 CLOCK = "/clock"
 DIAGNOSTICS = "/diagnostics"
 COMMAND = "throttle/command"
+PROGRESS = "recorder/progress"
 
 
 class InvalidMessage(ValueError):
