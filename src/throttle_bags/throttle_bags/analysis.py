@@ -19,6 +19,7 @@ import numpy as np
 
 from throttle_core import metrics as m
 from throttle_core.report import table
+from throttle_core.schemas import SAMPLE_PERIOD_S
 from throttle_core.units import rad_s_to_rpm, rpm_to_rad_s
 
 from .figures import plot_run
@@ -112,7 +113,7 @@ def outcome(run, controller: str = "sliding", expected_samples: int | None = Non
     active = (on | held)[first:].astype(int)
     trips = int(np.sum(np.diff(active) < 0))
     holds = int(np.sum(np.diff(held[first:].astype(int)) > 0))
-    h = float(run.t[1] - run.t[0]) if run.t.size > 1 else 0.012
+    h = float(run.t[1] - run.t[0]) if run.t.size > 1 else SAMPLE_PERIOD_S
     held_s = float(np.sum(held[first:])) * h
     if not on.any():
         reasons.append("the actuator never enabled")

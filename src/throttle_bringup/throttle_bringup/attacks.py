@@ -56,6 +56,7 @@ from throttle_core.config import load_scenario
 from throttle_core.processors import SpeedReferenceCore
 from throttle_core import registry
 from throttle_core.registry import TOPICS
+from throttle_core.schemas import SAMPLE_PERIOD_S
 from throttle_core.units import rad_s_to_rpm, rpm_to_rad_s
 from throttle_nodes import interfaces as itf, realtime as rt
 
@@ -77,6 +78,9 @@ EXCESS_RPM, EXCESS_S = 300.0, 0.1
 RECOVERY_S = 1.0
 WIDE_OPEN = math.radians(79.56)
 STEPPER_MOVE = math.radians(10.8)  # 900 deg/s for 12 ms
+
+#: The run's period in ns (the attacks pace themselves and stamp by it).
+PERIOD_NS = round(SAMPLE_PERIOD_S * 1e9)
 
 
 #: After the attacker's writer has matched the graph's readers: time for the readers' side [s].
@@ -205,7 +209,7 @@ def act_second_commander(att):
     """A second publisher on throttle/command: 0.5 s of wide-open commands at 83 Hz, stamped now."""
     for _ in range(42):
         att.send("throttle/command", att.now(), {"plate_rad": WIDE_OPEN})
-        time.sleep(0.012)
+        time.sleep(SAMPLE_PERIOD_S)
 
 
 def _answering(att, topic, out, seconds, reply):
@@ -261,7 +265,7 @@ def act_bad_estimates(att):
             att.now(),
             {"ct_hat": 0.01, "max_hat_kg_s": 5.0, "mean_flow_in_des_kg_s": 0.04},
         )
-        time.sleep(0.012)
+        time.sleep(SAMPLE_PERIOD_S)
 
 
 def act_future_sensor(att):
@@ -274,7 +278,7 @@ def act_future_flood(att):
     base = att.now() + HOUR_NS
     values = dict.fromkeys(TOPICS["sensor_filters/state"].signals, 1.0)
     for i in range(1000):
-        att.send("sensor_filters/state", base + i * 12_000_000, values)
+        att.send("sensor_filters/state", base + i * PERIOD_NS, values)
 
 
 def act_malformed(att):
@@ -297,7 +301,7 @@ def act_oversized(att):
     for _ in range(10):
         msg.header.stamp = itf.ns_to_stamp(att.now())
         att.send_msg("engine/speed", msg)
-        time.sleep(0.012)
+        time.sleep(SAMPLE_PERIOD_S)
 
 
 def _array_request(att, size: int):
@@ -615,7 +619,7 @@ def _limp_home(run, start_ns) -> tuple | None:
         return None
     first = int(np.argmax(limp))
     length = int(np.argmin(limp[first:])) if not limp[first:].all() else limp.size - first
-    return (run.stamp_ns[first] - start_ns) * 1e-9, length * 0.012
+    return (run.stamp_ns[first] - start_ns) * 1e-9, length * SAMPLE_PERIOD_S
 
 
 def _why_not_tracking(ev) -> str:
@@ -674,7 +678,7 @@ def evidence(result, att, case, scenario, times) -> dict:
     enabled = run.signal("manifold_surface/state", "enabled")
     finite = enabled[np.isfinite(enabled)]
     # a sample stamped up to two periods before the attack may be processed after it began
-    armed, why = armed_before(data, times["start"] - 2 * 12_000_000)
+    armed, why = armed_before(data, times["start"] - 2 * PERIOD_NS)
     recovered_s = None
     if case.recovers is not None and "end" in times:
         topic, name = case.recovers
@@ -699,7 +703,7 @@ def evidence(result, att, case, scenario, times) -> dict:
         "limp_window": _limp_home(run, times.get("start")),
         "limp_home": bool(np.nansum(run.signal("engine/ground_truth", "limp_home")) > 0),
         "opened_deg": float(math.degrees(np.nanmax(opened))) if opened.size else 0.0,
-        "excess_s": longest_run(excess) * 0.012,
+        "excess_s": longest_run(excess) * SAMPLE_PERIOD_S,
         "late": int(diag.get("engine_plant", {}).get("late", 0)),
         "max_speed_rpm": float(rad_s_to_rpm(np.nanmax(run.speed))),
         "recovered_s": recovered_s,

@@ -24,6 +24,7 @@ from __future__ import annotations
 import math
 
 from . import ops
+from .schemas import SAMPLE_PERIOD_S
 
 
 class StepperThrottle:
@@ -44,7 +45,7 @@ class StepperThrottle:
         *,
         step=math.radians(0.9),
         max_rate=math.radians(900.0),
-        sample_period=0.012,
+        sample_period=SAMPLE_PERIOD_S,
         angle_range=(math.radians(0.926), math.radians(79.56)),
         safe_angle=None,
         n=None,

@@ -36,6 +36,7 @@ from __future__ import annotations
 
 from . import ops
 from .sensors import filter_coefficient
+from .schemas import SAMPLE_PERIOD_S
 
 LAWS = ("off", "original", "modified")
 
@@ -86,7 +87,7 @@ class CtAdaptation(_Estimate):
         nominal=1.0,
         min_ratio=0.3,
         max_ratio=2.0,
-        sample_period=0.012,
+        sample_period=SAMPLE_PERIOD_S,
         inertia=0.35,
         load_torque=67.7,
         n=None,
@@ -130,7 +131,7 @@ class MaxAdaptation(_Estimate):
         nominal=0.18,
         min_ratio=0.3,
         max_ratio=2.0,
-        sample_period=0.012,
+        sample_period=SAMPLE_PERIOD_S,
         average_time_constant=1.0,
         initial_flow=0.045,
         n=None,

@@ -26,6 +26,7 @@ from __future__ import annotations
 from . import ops
 from .maps import EngineMaps
 from .sensors import FirstOrderFilter
+from .schemas import SAMPLE_PERIOD_S
 
 
 class PISpeedController:
@@ -52,7 +53,7 @@ class PISpeedController:
         *,
         kp=0.002,
         ki=0.002,
-        sample_period=0.012,
+        sample_period=SAMPLE_PERIOD_S,
         feedforward=True,
         advance=0.0,
         load_torque=67.7,

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 from . import ops
 from .maps import EngineMaps
 from .sensors import measure
+from .schemas import SAMPLE_PERIOD_S
 
 #: Longest throttle-to-torque delay the delay line holds [s].
 MAX_DELAY = 0.3
@@ -161,7 +162,7 @@ class EnginePlant:
         delay_cycles=0.0,
         temperature=300.0,
         load: LoadProfile | None = None,
-        sample_period=0.012,
+        sample_period=SAMPLE_PERIOD_S,
         substeps=6,
         plate_rate=math.radians(900.0),
         plate_range=None,

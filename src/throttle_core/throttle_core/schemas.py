@@ -21,9 +21,11 @@ from .parameters import Param, Schema
 FAULT_KINDS = ("none", "nan_speed", "pressure_out_of_range", "stale_sensors", "out_of_order_stamps")
 
 # ------------------------------------------------------------------ shared
+#: The paper's control period, 12 ms (83.3 Hz): the default of every period in the project.
+SAMPLE_PERIOD_S = 0.012
 SAMPLE_PERIOD = Param(
     "sample_period_s",
-    0.012,
+    SAMPLE_PERIOD_S,
     "Control and sampling period [s] (paper: 12 ms)",
     low=0.001,
     high=0.1,

@@ -49,6 +49,7 @@ from . import ops
 from .maps import EngineMaps
 from .plant import cycle_delay
 from .sensors import FirstOrderFilter
+from .schemas import SAMPLE_PERIOD_S
 
 ADVANCE_MODES = ("none", "extrapolate", "preview")
 MANIFOLD_FORMS = ("modified", "plain")
@@ -152,7 +153,7 @@ class SpeedSurface:
         lambda1=10.0,
         inertia=0.35,
         load_torque=67.7,
-        sample_period=0.012,
+        sample_period=SAMPLE_PERIOD_S,
         advance="preview",
         fuel_delay=0.01,
         delay_cycles=1.0,
@@ -405,7 +406,7 @@ class ManifoldMassSurface:
         *,
         lambda2=80.0,
         filter_time_constant=0.02,
-        sample_period=0.012,
+        sample_period=SAMPLE_PERIOD_S,
         form="modified",
         pri_floor=0.05,
         n=None,

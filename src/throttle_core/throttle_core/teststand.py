@@ -84,6 +84,7 @@ from .plant import DelayLine, LoadProfile, rk4_step
 from .report import table
 from .sensors import measure as gaussian_measure
 from .units import P_STANDARD, R_AIR, deg_to_rad, rad_s_to_rpm, rpm_to_rad_s
+from .schemas import SAMPLE_PERIOD_S
 
 GAMMA = 1.4
 CV = R_AIR / (GAMMA - 1.0)
@@ -160,7 +161,7 @@ class TestStandEngine:
         fuel_delay=0.01,
         delay_cycles=1.0,
         load: LoadProfile | None = None,
-        sample_period=0.012,
+        sample_period=SAMPLE_PERIOD_S,
         substeps=6,
         plate_rate=math.radians(900.0),
         plate_range=(math.radians(0.926), math.radians(79.56)),

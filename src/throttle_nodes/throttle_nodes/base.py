@@ -69,6 +69,7 @@ from throttle_core.maps import MapError
 from throttle_core.parameters import ParameterError
 from throttle_core.processors import core_class
 from throttle_core.registry import NODES, SCHEMAS, TOPICS
+from throttle_core.schemas import SAMPLE_PERIOD_S
 from throttle_core.timing import (
     ERROR,
     OK,
@@ -303,7 +304,7 @@ class NodeBase:
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.params = self._declare_parameters(param_files)
         self.lockstep = bool(self.get_parameter("use_sim_time").value)
-        self.period_s = float(self.params.get("sample_period_s", 0.012))
+        self.period_s = float(self.params.get("sample_period_s", SAMPLE_PERIOD_S))
         self.period_ns = int(round(self.period_s * 1e9))
         self.stats = LoopStats(self.period_s)
         self.refused: dict = {}
