@@ -269,7 +269,8 @@ def recorder_stop(sig):
             "safe_cmd_ms": math.nan,
             "closed_ms": math.nan,
             "armed": True,
-            "data_lost": f"{count} samples kept ({kept} of the {need} due), "
+            # (kept counts the sample in flight at that report too: one more than due)
+            "data_lost": f"{count} samples kept ({min(kept, need)} of the {need} due), "
             f"{len(listed)} file(s) listed",
             "pass": kept >= need and need > (80 if sig == signal.SIGTERM else 20) and reported,
             "note": "the runner reported the stop" if reported else "stop NOT reported",
