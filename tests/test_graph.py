@@ -242,8 +242,8 @@ def test_two_vehicles_share_a_domain(tmp_path, lockstep):
 def test_a_frozen_recorder_slows_lockstep_and_loses_nothing(tmp_path, waited):
     """In lock-step the plant runs at most RECORDER_LAG (10) samples ahead of the recorder's
     progress (reported every 5 samples), so no writer (100 samples deep) overwrites a sample
-    the recorder has not taken, and the recorder's receive queue is not flooded either.  The
-    recorder is frozen (SIGSTOP) 0.3 s into a 5 s run (417 samples):
+    the recorder has not taken.  The recorder is frozen (SIGSTOP) 0.3 s into a 5 s run (417
+    samples):
 
     * for 1 s, less than ``lockstep_timeout_s`` (2 s): the plant waits, and the bag holds every
       one of the 417 samples of each topic.  Without the pacing the plant (a few hundred

@@ -53,9 +53,11 @@ WRITER_DEPTH = 100
 
 #: Lock-step pacing of the plant by the recorder (``recorder/progress``): the recorder reports
 #: the newest sample time it holds every :data:`PROGRESS_EVERY` samples, and the plant publishes
-#: sample k only when that report is at most :data:`RECORDER_LAG` samples behind.  So no writer
-#: ever holds more than ``RECORDER_LAG + PROGRESS_EVERY`` = 50 samples the recorder has not
-#: taken, half of :data:`WRITER_DEPTH`: however starved the recorder, a lock-step bag loses none.
+#: sample k only when that report is at most :data:`RECORDER_LAG` samples behind: at most 15
+#: samples (about 200 messages) the recorder has not taken, well inside :data:`WRITER_DEPTH`.
+#: Measured with the recorder frozen 1 s mid-run: at 40 + 10, 2 of 8 runs lost 2-4 samples of
+#: the control chain's topics (DDS resent them only about 100 samples later, past the writers'
+#: history); at 10 + 5, 10 of 10 runs lost none.
 PROGRESS_EVERY = 5
 RECORDER_LAG = 10
 
