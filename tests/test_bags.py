@@ -277,3 +277,15 @@ def test_samples_published_as_far_as_the_bag_can_tell():
     assert samples_published(lockstep, 0.012) == 120
     realtime = {"engine/ground_truth": truth, "/diagnostics": Signals("d", stamps[:0], stamps[:0])}
     assert samples_published(realtime, 0.012) == 60
+
+
+def test_metrics_of_a_run_with_nothing_after_the_settle_time_are_nan():
+    """A bag that lost all but the run's first 0.5 s (settle 1 s) has no tracking error to
+    give: NaN, for one engine and per draw, not a crash of the analysis."""
+    t = np.arange(42) * 0.012  # 0 .. 0.49 s
+    speed = np.full(42, 314.0)
+    one = m.tracking_error(t, speed, speed + 1.0, settle=1.0)
+    assert all(math.isnan(v) for v in one.values())
+    draws = m.tracking_error(t, np.tile(speed, (3, 1)).T, np.tile(speed, (3, 1)).T, settle=1.0)
+    assert draws["rms_rpm"].shape == (3,) and np.isnan(draws["rms_rpm"]).all()
+    assert math.isnan(m.surface_stats(t, speed, settle=1.0)["peak"])

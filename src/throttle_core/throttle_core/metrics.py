@@ -16,8 +16,12 @@ def _after(t, settle):
 
 
 def tracking_error(t, speed, speed_des, settle=1.0) -> dict:
-    """RMS and peak of ``speed - speed_des`` after ``settle`` [s], in rpm (per draw if 2-D)."""
+    """RMS and peak of ``speed - speed_des`` after ``settle`` [s], in rpm (per draw if 2-D);
+    NaN when nothing lies after ``settle`` (a bag that lost the run after its start)."""
     mask = _after(t, settle)
+    if not mask.any():
+        nan = np.full(np.shape(speed)[1:], np.nan) if np.ndim(speed) > 1 else float("nan")
+        return {"rms_rpm": nan, "peak_rpm": nan, "mean_rpm": nan}
     err = rad_s_to_rpm(np.asarray(speed)[mask] - np.asarray(speed_des)[mask])
     return {
         "rms_rpm": np.sqrt(np.mean(err**2, axis=0)),
@@ -27,8 +31,10 @@ def tracking_error(t, speed, speed_des, settle=1.0) -> dict:
 
 
 def surface_stats(t, s, settle=1.0) -> dict:
-    """RMS and peak of a sliding surface after ``settle``."""
+    """RMS and peak of a sliding surface after ``settle`` (NaN when nothing lies after it)."""
     s = np.asarray(s)[_after(t, settle)]
+    if s.size == 0:
+        return {"rms": float("nan"), "peak": float("nan")}
     return {"rms": float(np.sqrt(np.mean(s**2))), "peak": float(np.max(np.abs(s)))}
 
 
