@@ -172,6 +172,7 @@ class EnginePlantNode(NodeBase, LifecycleNode):
         return TransitionCallbackReturn.SUCCESS
 
     def _stop_timers(self):
+        self._pacing_since = None  # a wait for the recorder ends with the sampling
         for timer in (self._gate_timer, self._sample_timer):
             if timer is not None:
                 timer.cancel()
