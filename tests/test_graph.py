@@ -40,10 +40,9 @@ def run_graph(folder, extra=None, domain=None, **kwargs):
     )
     result = runner.run(timeout_s=180)
     assert result.ok, result.failures
-    plant_log = next(p.log for p in result.processes if "engine_plant" in p.process.nodes)
     if runner.lockstep:
         # lock-step is deterministic only if every command came before the plant's timeout
-        log = plant_log.read_text()
+        log = result.plant_log.read_text()
         assert ", 0 without a command in time" in log, log[-500:]
     return read_bag(result.bag)
 

@@ -148,13 +148,15 @@ def outcome(run, controller: str = "sliding", expected_samples: int | None = Non
     }
 
 
-def samples_published(data: dict, period_s: float) -> int:
+def samples_published(data: dict, period_s: float, diag: dict | None = None) -> int:
     """How many samples the plant published, as far as the bag can tell (a bag holding fewer
     lost some): the plant's own count in its last report (the final one at the end of a finite
     run, if it reached the bag) and, in lock-step (``/clock`` recorded), where sample k is
     stamped k h, the last recorded k + 1, so samples lost before the end show even when the
-    final report was lost with them."""
-    count = int(float(diagnostics_summary(data).get("engine_plant", {}).get("sample", 0)))
+    final report was lost with them.  ``diag``: the bag's :func:`diagnostics_summary`, if the
+    caller has it already."""
+    diag = diagnostics_summary(data) if diag is None else diag
+    count = int(float(diag.get("engine_plant", {}).get("sample", 0)))
     truth = data["engine/ground_truth"]
     if "/clock" in data and len(truth):
         count = max(count, round(int(truth.stamp_ns[-1]) / (period_s * 1e9)) + 1)
@@ -213,7 +215,7 @@ def analyse_run(
     metrics["outcome"] = outcome(
         run,
         scenario.controller,
-        expected_samples=max(published or 0, samples_published(data, scenario.sample_period)),
+        expected_samples=max(published or 0, samples_published(data, scenario.sample_period, diag)),
     )
     metrics["topics"] = {topic: len(sig) for topic, sig in sorted(data.items())}
     if "engine_plant" in diag:

@@ -668,7 +668,7 @@ def evidence(result, att, case, scenario, times) -> dict:
     )
     opened = applied[1:] - np.fmax(np.nan_to_num(allowed[:-1], nan=closed), closed)
     # before its first command the plate is where the plant started it, commanded by nobody
-    commanded = np.isfinite(run.signal("manifold_surface/state", "command_rad"))
+    commanded = np.isfinite(own)
     opened = opened[commanded[:-1].cumsum() > 0] if commanded.any() else opened[:0]
     if case.planner:
         reference = np.where(stamps >= times["start"], rpm_to_rad_s(8000.0), rpm_to_rad_s(3000.0))
