@@ -443,11 +443,11 @@ class NodeBase:
             if len(data) > itf.MAX_BYTES:
                 return self.refuse(topic, "oversized")
             if topic in self._publisher_guards:
-                # checked on every message (a graph query, ~4 us): discovery has always seen a
-                # publisher before its first message arrives, so none gets in unnoticed
-                self._check_publishers(topic)
+                # on every message: a reader has matched a writer before it accepts its first
+                # message, so none gets in unnoticed
+                self._check_publishers(topic, per_message=True)
             try:
-                stamp, values = decoder.decode(deserialize_message(data, cls))
+                stamp, values = decoder.decode_bytes(data)
             except itf.InvalidMessage as exc:
                 return self.refuse(topic, f"malformed: {exc}")
             except Exception:  # noqa: BLE001 - undecodable bytes from a foreign publisher
@@ -494,13 +494,25 @@ class NodeBase:
         """Call ``reaction(count)`` while ``topic`` has more than ``expected`` publishers."""
         self._publisher_guards[topic] = (expected, reaction)
 
-    def _check_publishers(self, topic: str) -> bool:
-        """Count ``topic``'s publishers now; react if more than expected (True then)."""
+    def _check_publishers(self, topic: str, per_message: bool = False) -> bool:
+        """Count ``topic``'s publishers now; react if more than expected (True then).
+
+        Every 0.1 s (``per_message`` False): the graph's count, every publisher
+        of the topic, one whose QoS does not match included; a count back to
+        normal clears the state.  On every message of an input (``per_message``):
+        the publishers its reader has matched, those whose messages it can
+        receive (about 1 us, a sixth of a graph query); it only raises the state.
+        """
         expected, reaction = self._publisher_guards[topic]
-        resolved = self._resolved.get(topic)
-        if resolved is None:
-            resolved = self._resolved[topic] = self.resolve_topic_name(topic)
-        count = self.count_publishers(resolved)
+        sub = self._input_subs.get(topic)
+        matched = sub.get_publisher_count() if sub is not None else 0
+        if per_message:
+            count = matched
+        else:
+            resolved = self._resolved.get(topic)
+            if resolved is None:
+                resolved = self._resolved[topic] = self.resolve_topic_name(topic)
+            count = max(matched, self.count_publishers(resolved))
         if count > expected:
             if topic not in self._ambiguous:
                 self._ambiguous.add(topic)
@@ -508,7 +520,7 @@ class NodeBase:
                 self.publish_diagnostics()  # the ERROR goes out now, not at the next second
             reaction(count)
             return True
-        if topic in self._ambiguous:
+        if topic in self._ambiguous and not per_message:
             self._ambiguous.discard(topic)
             self.get_logger().warning(f"{topic} has {count} publisher(s) again")
             self.publish_diagnostics()
@@ -749,7 +761,9 @@ class CoreNode(NodeBase):
     def publish_outputs(self, stamp, outputs: dict):
         """Encode and publish every output topic of a sample."""
         for topic, values in outputs.items():
-            self._publishers_by_topic[topic].publish(self._codecs[topic].encode(stamp, values))
+            self._publishers_by_topic[topic].publish(
+                self._codecs[topic].encode_bytes(stamp, values)
+            )
 
     def _report_health(self):
         state = self.health()

@@ -280,7 +280,7 @@ class EnginePlantNode(NodeBase, LifecycleNode):
         self._publish("engine/ground_truth", stamp, outputs["engine/ground_truth"])
 
     def _publish(self, topic, stamp, values):
-        self._publishers_by_topic[topic].publish(self._codecs[topic].encode(stamp, values))
+        self._publishers_by_topic[topic].publish(self._codecs[topic].encode_bytes(stamp, values))
 
     def _command_callback(self, stamp, values):
         if self.core is None:

@@ -8,7 +8,9 @@ once and fills in place every sample, and decodes a received message into
 whose shape is wrong: names and values of unequal length, a missing signal,
 more than :data:`MAX_ITEMS` entries.  Nodes subscribe to serialised bytes and
 drop a message longer than :data:`MAX_BYTES` before deserialising it, so an
-oversized message costs nothing.
+oversized message costs nothing.  On the sample path the codecs write and read
+those bytes directly (:meth:`Codec.encode_bytes`, :meth:`Codec.decode_bytes`,
+through :mod:`throttle_nodes.cdr`): the same bytes, without a message object.
 
 Standard messages only (common_interfaces): any ROS 2 stack reads every topic
 without our packages.  Signals without a standard type are *named signal
@@ -24,8 +26,10 @@ import math
 
 from builtin_interfaces.msg import Duration, Time
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
 
 from throttle_core.registry import QOS, TOPICS, WRITER_DEPTH
+from throttle_nodes import cdr
 
 #: Largest number of names, values or trajectory points a received message may hold.
 MAX_ITEMS = 256
@@ -93,11 +97,16 @@ def _set_stamp(header, stamp_ns: int):
 class Codec:
     """Messages of one topic to and from ``{signal: value}``; see the module docstring."""
 
+    #: Message shapes a codec keeps (a topic has one; a trajectory one per preview).
+    MAX_LAYOUTS = 4
+
     def __init__(self, topic: str):
         self.topic = TOPICS[topic]
         self.msg_class = message_class(self.topic.msg_type)
         self.signals = self.topic.signals
         self._msg = None
+        self._write_layouts: dict = {}  # shape key -> cdr.Layout
+        self._read_layouts: dict = {}  # size in bytes -> cdr.Layout
 
     def encode(self, stamp_ns: int, values: dict):
         """The topic's message for ``values`` stamped ``stamp_ns`` (filled in place)."""
@@ -106,6 +115,52 @@ class Codec:
     def decode(self, msg) -> tuple[int, dict]:
         """``(stamp_ns, values)`` of a received message, or :class:`InvalidMessage`."""
         raise NotImplementedError
+
+    # the same as bytes: a layout per message shape (see throttle_nodes.cdr)
+    def shape(self, values: dict):
+        """A hashable key of the message shape ``values`` need (one shape: None)."""
+        return None
+
+    def layout(self, shape) -> cdr.Layout:
+        """The :class:`cdr.Layout` of a message of ``shape``, as :meth:`encode` fills it."""
+        raise NotImplementedError
+
+    def slots(self, values: dict) -> list:
+        """The floats of ``values`` in the order of the layout's slots."""
+        raise NotImplementedError
+
+    def unslot(self, layout: cdr.Layout, slots: list) -> dict:
+        """``values`` from the floats read from a message of ``layout``."""
+        raise NotImplementedError
+
+    def _layout_for(self, shape, layouts: dict) -> cdr.Layout:
+        found = layouts.get(shape)
+        if found is None:
+            if len(layouts) >= self.MAX_LAYOUTS:
+                layouts.clear()
+            found = layouts[shape] = self.layout(shape)
+        return found
+
+    def encode_bytes(self, stamp_ns: int, values: dict) -> bytes:
+        """The serialised message :meth:`encode` would give (byte for byte, zero padding)."""
+        layout = self._layout_for(self.shape(values), self._write_layouts)
+        return layout.pack(stamp_ns, self.slots(values))
+
+    def decode_bytes(self, data: bytes) -> tuple[int, dict]:
+        """:meth:`decode` of serialised bytes: read in place when they are exactly what
+        :meth:`encode_bytes` writes for some values, else deserialised by rclpy (and the
+        shape learnt, so the next message of it is read in place)."""
+        layout = self._read_layouts.get(len(data))
+        if layout is not None:
+            got = layout.unpack(data)
+            if got is not None:
+                return got[0], self.unslot(layout, got[1])
+        stamp, values = self.decode(deserialize_message(data, self.msg_class))
+        layout = self._layout_for(self.shape(values), self._write_layouts)
+        if len(self._read_layouts) >= self.MAX_LAYOUTS:
+            self._read_layouts.clear()
+        self._read_layouts[layout.size] = layout
+        return stamp, values
 
     def decode_recorded(self, msg) -> tuple[int, dict]:
         """As :meth:`decode`, for a message read from a bag (see :class:`SignalsCodec`)."""
@@ -135,6 +190,24 @@ class SignalsCodec(Codec):
             if s not in values:
                 raise InvalidMessage(f"no signal '{s}'")
         return stamp_to_ns(msg.header.stamp), values
+
+    def layout(self, shape):
+        """header, name = the signals, position = their values, no velocity, no effort."""
+        w = cdr.Writer()
+        w.header()
+        w.strings(self.signals)
+        w.doubles(len(self.signals))
+        w.doubles(0)
+        w.doubles(0)
+        return cdr.Layout(w)
+
+    def slots(self, values):
+        """The signals' values in order."""
+        return [float(values[s]) for s in self.signals]
+
+    def unslot(self, layout, slots):
+        """``{signal: value}``."""
+        return dict(zip(self.signals, slots))
 
     def decode_recorded(self, msg):
         """A recorded message may come from an older graph with fewer signals: those it has."""
@@ -173,6 +246,24 @@ class JointCodec(Codec):
             raise InvalidMessage(f"no joint '{self.topic.joint}'") from None
         return stamp_to_ns(msg.header.stamp), {self.signal: value}
 
+    def layout(self, shape):
+        """header, name = [joint], the value in position or velocity, the other empty."""
+        w = cdr.Writer()
+        w.header()
+        w.strings([self.topic.joint])
+        w.doubles(int(self.field == "position"))
+        w.doubles(int(self.field == "velocity"))
+        w.doubles(0)
+        return cdr.Layout(w)
+
+    def slots(self, values):
+        """The joint's value."""
+        return [float(values[self.signal])]
+
+    def unslot(self, layout, slots):
+        """``{signal: value}``."""
+        return {self.signal: slots[0]}
+
 
 class PressureCodec(Codec):
     """sensor_msgs/FluidPressure [Pa]."""
@@ -188,6 +279,27 @@ class PressureCodec(Codec):
         """``(stamp_ns, values)`` (see :meth:`Codec.decode`)."""
         return stamp_to_ns(msg.header.stamp), {"pressure_pa": msg.fluid_pressure}
 
+    def layout(self, shape):
+        """header, fluid_pressure, variance 0 (unknown)."""
+        return _scalar_layout()
+
+    def slots(self, values):
+        """The pressure [Pa]."""
+        return [float(values["pressure_pa"])]
+
+    def unslot(self, layout, slots):
+        """``{"pressure_pa": value}``."""
+        return {"pressure_pa": slots[0]}
+
+
+def _scalar_layout() -> cdr.Layout:
+    """A header, a value, a variance of 0 (FluidPressure, Temperature)."""
+    w = cdr.Writer()
+    w.header()
+    w.f64()
+    w.f64(0.0, slot=False)
+    return cdr.Layout(w)
+
 
 class TemperatureCodec(Codec):
     """sensor_msgs/Temperature: deg C in the message, K in the signal."""
@@ -202,6 +314,18 @@ class TemperatureCodec(Codec):
     def decode(self, msg):
         """``(stamp_ns, values)`` (see :meth:`Codec.decode`)."""
         return stamp_to_ns(msg.header.stamp), {"temperature_k": msg.temperature + 273.15}
+
+    def layout(self, shape):
+        """header, temperature [deg C], variance 0 (unknown)."""
+        return _scalar_layout()
+
+    def slots(self, values):
+        """The temperature in deg C."""
+        return [float(values["temperature_k"]) - 273.15]
+
+    def unslot(self, layout, slots):
+        """``{"temperature_k": value}``."""
+        return {"temperature_k": slots[0] + 273.15}
 
 
 class TrajectoryCodec(Codec):
@@ -264,6 +388,52 @@ class TrajectoryCodec(Codec):
             )
         return stamp_to_ns(msg.header.stamp), values
 
+    def shape(self, values):
+        """The points' times from start [ns]."""
+        offsets = values.get("preview_offsets_s") or [0.0]
+        last = getattr(self, "_last_offsets", None)
+        if last is None or last[0] != offsets:
+            self._last_offsets = last = (
+                list(offsets),
+                tuple(int(round(offset * 1e9)) for offset in offsets),
+            )
+        return last[1]
+
+    def layout(self, shape):
+        """header, joint_names = [joint], per point: no positions, one velocity, one
+        acceleration, no effort, its time from start."""
+        w = cdr.Writer()
+        w.header()
+        w.strings([self.topic.joint])
+        w.u32(len(shape))
+        for ns in shape:
+            w.doubles(0)
+            w.doubles(1)
+            w.doubles(1)
+            w.doubles(0)
+            w.time(ns)
+        return cdr.Layout(w, offsets_s=[ns * 1e-9 for ns in shape])  # as decode() gives them
+
+    def slots(self, values):
+        """Speed and acceleration of each point in turn."""
+        speeds = values.get("preview_speed_rad_s") or [values["speed_rad_s"]]
+        accels = values.get("preview_accel_rad_s2") or [values["accel_rad_s2"]]
+        out = [0.0] * (2 * len(speeds))
+        out[0::2] = [float(w) for w in speeds]
+        out[1::2] = [float(a) for a in accels]
+        return out
+
+    def unslot(self, layout, slots):
+        """The values :meth:`decode` gives."""
+        values = {"speed_rad_s": slots[0], "accel_rad_s2": slots[1]}
+        if len(slots) > 2:
+            values.update(
+                preview_offsets_s=list(layout.offsets_s),
+                preview_speed_rad_s=slots[0::2],
+                preview_accel_rad_s2=slots[1::2],
+            )
+        return values
+
 
 class ClockCodec(Codec):
     """rosgraph_msgs/Clock: the sample time."""
@@ -278,6 +448,20 @@ class ClockCodec(Codec):
     def decode(self, msg):
         """``(stamp_ns, values)`` (see :meth:`Codec.decode`)."""
         return stamp_to_ns(msg.clock), {}
+
+    def layout(self, shape):
+        """The time alone."""
+        w = cdr.Writer()
+        w.stamp()
+        return cdr.Layout(w)
+
+    def slots(self, values):
+        """None."""
+        return []
+
+    def unslot(self, layout, slots):
+        """None."""
+        return {}
 
 
 _CODECS = {
