@@ -445,7 +445,7 @@ class NodeBase:
             if topic in self._publisher_guards:
                 # on every message: a reader has matched a writer before it accepts its first
                 # message, so none gets in unnoticed
-                self._check_publishers(topic, per_message=True)
+                self._check_publishers(topic)
             try:
                 stamp, values = decoder.decode_bytes(data)
             except itf.InvalidMessage as exc:
@@ -494,25 +494,23 @@ class NodeBase:
         """Call ``reaction(count)`` while ``topic`` has more than ``expected`` publishers."""
         self._publisher_guards[topic] = (expected, reaction)
 
-    def _check_publishers(self, topic: str, per_message: bool = False) -> bool:
+    def _check_publishers(self, topic: str) -> bool:
         """Count ``topic``'s publishers now; react if more than expected (True then).
 
-        Every 0.1 s (``per_message`` False): the graph's count, every publisher
-        of the topic, one whose QoS does not match included; a count back to
-        normal clears the state.  On every message of an input (``per_message``):
-        the publishers its reader has matched, those whose messages it can
-        receive (about 1 us, a sixth of a graph query); it only raises the state.
+        On an input: the publishers its reader has matched, the ones whose
+        messages it can receive (about 1 us; checked on every message and every
+        0.1 s).  On a topic the node only publishes: the graph's count (a graph
+        query, tens of us on a busy graph; every 0.1 s).
         """
         expected, reaction = self._publisher_guards[topic]
         sub = self._input_subs.get(topic)
-        matched = sub.get_publisher_count() if sub is not None else 0
-        if per_message:
-            count = matched
+        if sub is not None:
+            count = sub.get_publisher_count()
         else:
             resolved = self._resolved.get(topic)
             if resolved is None:
                 resolved = self._resolved[topic] = self.resolve_topic_name(topic)
-            count = max(matched, self.count_publishers(resolved))
+            count = self.count_publishers(resolved)
         if count > expected:
             if topic not in self._ambiguous:
                 self._ambiguous.add(topic)
@@ -520,7 +518,7 @@ class NodeBase:
                 self.publish_diagnostics()  # the ERROR goes out now, not at the next second
             reaction(count)
             return True
-        if topic in self._ambiguous and not per_message:
+        if topic in self._ambiguous:
             self._ambiguous.discard(topic)
             self.get_logger().warning(f"{topic} has {count} publisher(s) again")
             self.publish_diagnostics()

@@ -28,6 +28,7 @@ import time
 
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.task import Future
 from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
 
@@ -169,8 +170,11 @@ def run(classes, args=None) -> int:
             node.realtime_report = report
             node.gc_monitor = gc_monitor
             node.get_logger().info("real-time: " + "; ".join(f"{k} {v}" for k, v in report.items()))
+        # in 0.1 s slices, not one callback at a time: the loop's own checks cost a callback
+        # a few us more (the future is never done)
+        slice_ = Future()
         while stop.signal is None and not any(n.finished for n in nodes) and rclpy.ok():
-            executor.spin_once(timeout_sec=0.1)
+            executor.spin_until_future_complete(slice_, timeout_sec=0.1)
         drain(executor, nodes)
         code = max((n.exit_code for n in nodes), default=0)
     except (ConfigurationError, MapError, ParameterError) as exc:
