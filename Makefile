@@ -60,6 +60,7 @@ attacks: install/.built
 ## Accuracy of every controller, the graph's timing, offline speed (results/benchmarks).
 benchmark: install/.built
 	$(WITH_ENV) python benchmarks/run_all.py
+	$(WITH_ENV) python benchmarks/wire.py
 
 ## The timing matrix: groupings x realtime option x load, 60 s each (results/timing).
 timing: install/.built

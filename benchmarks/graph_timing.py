@@ -17,7 +17,7 @@ own figures (its final ``/diagnostics``, over the whole run) and the bag:
   fault was injected);
 * CPU per process, % of one core;
 * lock-step: simulated seconds per wall second of the whole run and of the
-  sample loop (first sample to the plant's exit).
+  sample loop (first sample to last, from the stamps of the plant's log).
 
 A benchmark, not a test: it prints and writes JSON and a markdown table
 (``timing.md``, which the README includes verbatim).  Combinations run in

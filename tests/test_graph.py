@@ -300,3 +300,20 @@ def test_a_frozen_recorder_slows_lockstep_and_loses_nothing(tmp_path, waited):
         assert f"{recorded} of {samples} samples recorded" in verdict["reasons"]
         # (the bag alone may not know the tail was lost: if the plant exits before the
         # recorder thaws, the writers' history goes with it; the runner's count tells)
+
+
+def test_the_sample_loop_is_timed_from_the_plant_log():
+    """The runner's sample loop: the plant's stamps of "running:" and "run complete:" (rclpy
+    log lines, wall clock also in lock-step), not a line that only quotes them."""
+    from throttle_bringup.run import _logged_at
+
+    log = (
+        "[INFO] [1797220833.421947123] [throttle.engine_plant]: real-time: realtime off\n"
+        "[WARN] [1797220833.500000000] [throttle.engine_plant]: not yet running: waiting\n"
+        "[INFO] [1797220834.521045070] [throttle.engine_plant]: running: 834 samples (lock-step)\n"
+        "[INFO] [1797220836.042205401] [throttle.engine_plant]: run complete: 834 samples, 0 ...\n"
+    )
+    first, last = _logged_at(log, "running: "), _logged_at(log, "run complete: ")
+    assert first == pytest.approx(1797220834.521045070)
+    assert last - first == pytest.approx(1.521160331, abs=1e-6)  # 836.042205401 - 834.521045070
+    assert _logged_at(log, "limp-home") is None

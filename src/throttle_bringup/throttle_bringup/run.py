@@ -77,7 +77,8 @@ class RunResult:
     #: CPU seconds (user + system) of each process, read while it lived
     cpu_s: dict = field(default_factory=dict)
     domain: int | None = None
-    #: wall time from the plant's first sample to its exit [s]
+    #: wall time from the plant's first sample to its last (its log's stamps; without them:
+    #: to its exit, as the runner saw it) [s]
     loop_s: float | None = None
     #: samples the plant published, from its log's "run complete: N samples" (None: no end)
     samples: int | None = None
@@ -334,9 +335,21 @@ class GraphRunner:
             self.loop_s,
         )
         if result.plant_log is not None:
-            found = re.search(r"run complete: (\d+) samples", _read(result.plant_log))
+            log = _read(result.plant_log)
+            found = re.search(r"run complete: (\d+) samples", log)
             result.samples = int(found.group(1)) if found else None
+            # the sample loop itself: the plant's own log stamps (wall clock, also in
+            # lock-step) of its first and its last sample, without the process's exit
+            first, last = _logged_at(log, "running: "), _logged_at(log, "run complete: ")
+            if first is not None and last is not None and last > first:
+                result.loop_s = last - first
         return result
+
+
+def _logged_at(log: str, text: str) -> float | None:
+    """The time stamp [s] of the first line of an rclpy log that says ``text``, or None."""
+    found = re.search(r"^\[\w+\] \[(\d+\.\d+)\] \[[^\]]*\]: " + re.escape(text), log, re.M)
+    return float(found.group(1)) if found else None
 
 
 def _read(path: Path) -> str:
