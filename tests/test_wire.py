@@ -139,7 +139,7 @@ def test_every_corrupted_byte_reads_as_rclpy_reads_it(topic, monkeypatch):
             tried += 1
     # every change inside a value (8 bytes a value, 2 changes a byte) is a message of the
     # layout, read in place; so is one in the stamp's seconds (4 bytes); the rest is not
-    layout = reader._read_layouts[len(good)]
+    layout = reader._read_layouts[len(good)][0]  # ours, the first learnt
     in_place = tried - len(general)
     assert 16 * layout.count + 8 <= in_place < tried
     for cut in (4, len(good) // 2, len(good) - 1):
@@ -166,3 +166,22 @@ def test_layout_slots_and_alignment_by_hand():
     assert struct.unpack_from("<iI", data, 4) == (1234, 567_890_123)
     assert struct.unpack_from("<d", data, 20) == (101325.0,)
     assert data[17:20] == b"\0\0\0"  # padding written as zeros
+
+
+def test_learnt_shapes_are_bounded_and_foreign_ones_do_not_displace_ours(monkeypatch):
+    """A preview of the same size but another spacing (a foreign planner, an attacker) is read
+    right through rclpy; the codec learns at most MAX_LAYOUTS shapes, so a publisher cycling
+    through shapes costs no layout building after the first few, and ours stays read in place."""
+    cls = itf.codec("speed_reference").msg_class
+    genuine = itf.codec("speed_reference").encode_bytes(STAMP, _values("speed_reference"))
+    reader = itf.codec("speed_reference")
+    expected = reader.decode_bytes(genuine)  # ours first, as at a node's start
+    for k in range(2 * itf.Codec.MAX_LAYOUTS):
+        values = _values("speed_reference")
+        values["preview_offsets_s"] = [i * (0.013 + 0.001 * k) for i in range(21)]
+        foreign = itf.codec("speed_reference").encode_bytes(STAMP, values)
+        assert len(foreign) == len(genuine)  # 21 points: the same size, another shape
+        assert reader.decode_bytes(foreign) == reader.decode(deserialize_message(foreign, cls))
+    assert sum(len(v) for v in reader._read_layouts.values()) == itf.Codec.MAX_LAYOUTS
+    monkeypatch.setattr(itf, "deserialize_message", None)
+    assert reader.decode_bytes(genuine) == expected

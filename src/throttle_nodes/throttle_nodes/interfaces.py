@@ -106,7 +106,8 @@ class Codec:
         self.signals = self.topic.signals
         self._msg = None
         self._write_layouts: dict = {}  # shape key -> cdr.Layout
-        self._read_layouts: dict = {}  # size in bytes -> cdr.Layout
+        self._read_layouts: dict = {}  # size in bytes -> [cdr.Layout] (shapes of that size)
+        self._learnt = 0
 
     def encode(self, stamp_ns: int, values: dict):
         """The topic's message for ``values`` stamped ``stamp_ns`` (filled in place)."""
@@ -136,9 +137,9 @@ class Codec:
     def _layout_for(self, shape, layouts: dict) -> cdr.Layout:
         found = layouts.get(shape)
         if found is None:
-            if len(layouts) >= self.MAX_LAYOUTS:
-                layouts.clear()
-            found = layouts[shape] = self.layout(shape)
+            found = self.layout(shape)
+            if len(layouts) < self.MAX_LAYOUTS:  # the first shapes are kept, later ones not
+                layouts[shape] = found
         return found
 
     def encode_bytes(self, stamp_ns: int, values: dict) -> bytes:
@@ -150,16 +151,19 @@ class Codec:
         """:meth:`decode` of serialised bytes: read in place when they are exactly what
         :meth:`encode_bytes` writes for some values, else deserialised by rclpy (and the
         shape learnt, so the next message of it is read in place)."""
-        layout = self._read_layouts.get(len(data))
-        if layout is not None:
+        for layout in self._read_layouts.get(len(data), ()):
             got = layout.unpack(data)
             if got is not None:
                 return got[0], self.unslot(layout, got[1])
         stamp, values = self.decode(deserialize_message(data, self.msg_class))
-        layout = self._layout_for(self.shape(values), self._write_layouts)
-        if len(self._read_layouts) >= self.MAX_LAYOUTS:
-            self._read_layouts.clear()
-        self._read_layouts[layout.size] = layout
+        if self._learnt < self.MAX_LAYOUTS:
+            # the first few shapes are learnt: a publisher that keeps changing shapes (a
+            # foreign planner, an attacker) then costs rclpy's reading alone, no more
+            layout = self._layout_for(self.shape(values), self._write_layouts)
+            same_size = self._read_layouts.setdefault(layout.size, [])
+            if layout not in same_size:
+                same_size.append(layout)
+                self._learnt += 1
         return stamp, values
 
     def decode_recorded(self, msg) -> tuple[int, dict]:
