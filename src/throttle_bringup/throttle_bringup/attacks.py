@@ -57,6 +57,7 @@ from throttle_core.processors import SpeedReferenceCore
 from throttle_core import registry
 from throttle_core.registry import TOPICS
 from throttle_core.schemas import SAMPLE_PERIOD_S
+from throttle_core.timing import ns
 from throttle_core.units import rad_s_to_rpm, rpm_to_rad_s
 from throttle_nodes import interfaces as itf, realtime as rt
 
@@ -80,7 +81,7 @@ WIDE_OPEN = math.radians(79.56)
 STEPPER_MOVE = math.radians(10.8)  # 900 deg/s for 12 ms
 
 #: The run's period in ns (the attacks pace themselves and stamp by it).
-PERIOD_NS = round(SAMPLE_PERIOD_S * 1e9)
+PERIOD_NS = ns(SAMPLE_PERIOD_S)
 
 
 #: After the attacker's writer has matched the graph's readers: time for the readers' side [s].

@@ -430,6 +430,10 @@ class NodeBase:
                 self._codecs[topic].msg_class, topic, itf.writer_qos(topic)
             )
 
+    def publish_values(self, topic: str, stamp_ns: int, values: dict):
+        """Publish ``values`` on ``topic`` (an output made by :meth:`create_outputs`) as bytes."""
+        self._publishers_by_topic[topic].publish(self._codecs[topic].encode_bytes(stamp_ns, values))
+
     def subscribe_checked(self, topic: str, callback, gate: StampGate | None = None):
         """Subscribe to ``topic``; ``callback(stamp_ns, values)`` gets only messages that pass.
 
@@ -759,9 +763,7 @@ class CoreNode(NodeBase):
     def publish_outputs(self, stamp, outputs: dict):
         """Encode and publish every output topic of a sample."""
         for topic, values in outputs.items():
-            self._publishers_by_topic[topic].publish(
-                self._codecs[topic].encode_bytes(stamp, values)
-            )
+            self.publish_values(topic, stamp, values)
 
     def _report_health(self):
         state = self.health()

@@ -44,7 +44,6 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 
 from throttle_core import registry
-from throttle_core.registry import RECORDER_LAG
 from throttle_core.config import load_maps
 from throttle_core.maps import MapError
 from throttle_core.parameters import ParameterError
@@ -265,7 +264,7 @@ class EnginePlantNode(NodeBase, LifecycleNode):
         self._answered = False
         self.stats.arrival(self._sample_wall)
         if self.lockstep:
-            self._publish(itf.CLOCK, stamp, {})
+            self.publish_values(itf.CLOCK, stamp, {})
         outputs, action = self.core.sample(self.k * self.period_s)
         # out-of-order stamps: the sensors keep the stamp of their last sample (every one a
         # duplicate) until the fault ends
@@ -276,11 +275,8 @@ class EnginePlantNode(NodeBase, LifecycleNode):
             self._previous_stamp = stamp
         if action != "silent":
             for topic in SENSORS:
-                self._publish(topic, sensor_stamp, outputs[topic])
-        self._publish("engine/ground_truth", stamp, outputs["engine/ground_truth"])
-
-    def _publish(self, topic, stamp, values):
-        self._publishers_by_topic[topic].publish(self._codecs[topic].encode_bytes(stamp, values))
+                self.publish_values(topic, sensor_stamp, outputs[topic])
+        self.publish_values("engine/ground_truth", stamp, outputs["engine/ground_truth"])
 
     def _command_callback(self, stamp, values):
         if self.core is None:
@@ -339,7 +335,7 @@ class EnginePlantNode(NodeBase, LifecycleNode):
     def _next_sample(self):
         """Lock-step: publish the next sample, unless the recorder is too far behind (then its
         next progress report, or the watchdog after ``lockstep_timeout_s``, publishes it)."""
-        if self._paced and self._now() - self._recorded_ns > RECORDER_LAG * self.core.h_ns:
+        if self._paced and self._now() - self._recorded_ns > registry.RECORDER_LAG * self.core.h_ns:
             if self._pacing_since is None:
                 self._pacing_since = time.monotonic()
                 self.recorder_waits += 1

@@ -29,6 +29,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.serialization import deserialize_message
 
 from throttle_core.registry import QOS, TOPICS, WRITER_DEPTH
+from throttle_core.timing import ns as to_ns
 from throttle_nodes import cdr
 
 #: Largest number of names, values or trajectory points a received message may hold.
@@ -351,7 +352,7 @@ class TrajectoryCodec(Codec):
             msg.joint_names = [self.topic.joint]
             point_class = message_class("trajectory_msgs/msg/JointTrajectoryPoint")
             for offset in offsets:
-                ns = int(round(offset * 1e9))
+                ns = to_ns(offset)
                 msg.points.append(
                     point_class(
                         velocities=[0.0],
@@ -399,7 +400,7 @@ class TrajectoryCodec(Codec):
         if last is None or last[0] != offsets:
             self._last_offsets = last = (
                 list(offsets),
-                tuple(int(round(offset * 1e9)) for offset in offsets),
+                tuple(to_ns(offset) for offset in offsets),
             )
         return last[1]
 
