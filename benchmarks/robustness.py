@@ -15,6 +15,10 @@ than the test stand already has (its own maps, delays and sensors; inertia
 
 against a +/-100 rpm sine about 3000 rpm at 1, 2 and 3 Hz and +/-50 rpm at
 4 and 5 Hz (the torque budget: ``J_e*A*Omega`` at 5 Hz, 50 rpm is 58 N m).
+A cell whose reference asks for more torque than that engine makes at full
+throttle (``J*A*Omega + T_L`` plus the dynamometer's drag, against
+``TestStandEngine.full_load_torque`` at 3000 rpm) is marked: no controller
+can follow it there (C_t 50 % low at 3 Hz: 146 N m asked, 127 N m at most).
 Runs last 15 s; errors count from 5 s (the adaptations have settled).  Each
 (cell, seed) is one offline run on a process pool.  Writes ``robustness.json``,
 ``robustness.md`` (the README's table: per controller, the worst peak over the
@@ -39,6 +43,8 @@ import numpy as np  # noqa: E402
 from throttle_core.config import config_dir, load_scenario  # noqa: E402
 from throttle_core.metrics import tracking_error  # noqa: E402
 from throttle_core.simulator import simulate  # noqa: E402
+from throttle_core.teststand import TestStandEngine  # noqa: E402
+from throttle_core.units import rpm_to_rad_s  # noqa: E402
 
 SCENARIO = "fig11_experiment_3hz"
 LIMIT_RPM = 20.0
@@ -92,6 +98,20 @@ def run_cell(job):
     return (rms if np.isfinite(rms) else 1e9), (peak if np.isfinite(peak) else 1e9)
 
 
+def torque_budget(error, freq):
+    """(asked, available) [N m]: the sine's peak torque demand and the full-load torque."""
+    scenario = load_scenario(SCENARIO, overrides={"engine_plant": dict(ERRORS[error])})
+    p = scenario.params["engine_plant"]
+    engine = TestStandEngine.from_params(
+        p, ct=p["plant.ct"], max_flow=p["plant.max_kg_s"], inertia=p["plant.inertia_kg_m2"]
+    )
+    speed = rpm_to_rad_s(scenario.params["speed_reference"]["mean_rpm"])
+    accel = rpm_to_rad_s(FREQUENCIES[freq]) * 2.0 * np.pi * freq
+    asked = p["plant.inertia_kg_m2"] * accel + p["load.torque_nm"]
+    asked += engine.spec.dyno_viscous * speed
+    return asked, engine.full_load_torque(speed)
+
+
 def sweep(seeds: int, duration: float, settle: float, workers: int, errors=None, freqs=None):
     """Every (controller, error, frequency): worst peak and median RMS over the seeds."""
     errors = errors or list(ERRORS)
@@ -104,6 +124,15 @@ def sweep(seeds: int, duration: float, settle: float, workers: int, errors=None,
     for i, key in enumerate(keys):
         got = np.array(out[i * seeds : (i + 1) * seeds])
         cells[key] = {"rms_rpm": float(np.median(got[:, 0])), "peak_rpm": float(got[:, 1].max())}
+    for e in errors:
+        for f in freqs:
+            asked, available = torque_budget(e, f)
+            for c in CONTROLLERS:
+                cells[(c, e, f)].update(
+                    torque_asked_nm=asked,
+                    torque_available_nm=available,
+                    feasible=asked <= available,
+                )
     return errors, freqs, cells
 
 
@@ -112,15 +141,18 @@ def markdown(errors, freqs, cells, meta) -> str:
     lines = [
         f"Worst peak error [rpm] over {meta['seeds']} seed(s), {meta['duration']:g} s runs "
         f"counted from {meta['settle']:g} s, test-stand engine plus the error of the row; "
-        f"**bold**: under {LIMIT_RPM:g} rpm ({meta['wall_s']:.0f} s on {meta['workers']} "
-        "workers).",
+        f"**bold**: under {LIMIT_RPM:g} rpm; (n/a): the reference asks for more torque than "
+        "the engine of that row makes at full throttle, which no controller can follow "
+        f"({meta['wall_s']:.0f} s on {meta['workers']} workers).",
         "",
     ]
     head = " | ".join(f"{f:g} Hz +/-{FREQUENCIES[f]:g}" for f in freqs)
     for ctl in CONTROLLERS:
         inside = sum(cells[(ctl, e, f)]["peak_rpm"] < LIMIT_RPM for e in errors for f in freqs)
+        feasible = sum(cells[(ctl, e, f)]["feasible"] for e in errors for f in freqs)
         lines += [
-            f"{ctl}: {inside} of {len(errors) * len(freqs)} cells under {LIMIT_RPM:g} rpm",
+            f"{ctl}: {inside} of {len(errors) * len(freqs)} cells under {LIMIT_RPM:g} rpm "
+            f"({feasible} feasible)",
             "",
             f"| model error | {head} |",
             "|---|" + "---|" * len(freqs),
@@ -130,7 +162,8 @@ def markdown(errors, freqs, cells, meta) -> str:
             for f in freqs:
                 peak = cells[(ctl, e, f)]["peak_rpm"]
                 text = f"{peak:.0f}" if peak < 1e4 else "unstable"
-                row.append(f"**{text}**" if peak < LIMIT_RPM else text)
+                text = f"**{text}**" if peak < LIMIT_RPM else text
+                row.append(text if cells[(ctl, e, f)]["feasible"] else f"{text} (n/a)")
             lines.append(f"| {e} | " + " | ".join(row) + " |")
         lines.append("")
     return "\n".join(lines)
@@ -150,7 +183,8 @@ def plot(errors, freqs, cells, path: Path):
                 ax.text(
                     j,
                     i,
-                    f"{value:.0f}" if value < 1e4 else "x",
+                    (f"{value:.0f}" if value < 1e4 else "x")
+                    + ("" if cells[(ctl, errors[i], freqs[j])]["feasible"] else "\nn/a"),
                     ha="center",
                     va="center",
                     fontsize=7,

@@ -104,7 +104,7 @@
       switching_gain_rpm_s: 0.0  # Switching term k of -J_e*k*sat(S1/phi) [rpm/s]; 0: off (the paper's law)
       boundary_layer_rpm: 20.0  # Boundary layer phi of the switching term [rpm]
       integral_gain_1_s2: 0.0  # Integral action k_i of -J_e*k_i*int(S1) [1/s^2]; 0: off (the paper's law)
-      inertia_gain: 0.0  # Inertia estimate: gamma_J of dJ_hat/dt = -gamma_J*S1*wdot_des [kg m^2 s/rad^2]; 0: off (the paper's law, J_e fixed)
+      inertia_gain: 0.0  # Inertia estimate: gamma_J of the instrumental-variable gradient on the equation error J_hat*dw/dt - (T(t - t_adv) - T_L) [kg m^2/s]; 0: off (J_e fixed, the paper)
       advance_gain: 0.0  # Advance estimate: gamma_t of dt_hat/dt = -gamma_t*S1*jerk_des [s^2/rad]; 0: off (the modelled advance)
     reference:
       min_speed_rpm: 600.0  # Lowest reference speed followed [rpm]
@@ -124,6 +124,7 @@
     ct:
       law: "off"  # C_t adaptation: off, original (eq 32), modified (eq 39)
       gain: 0.0005  # a1 of eqs (32)/(39) [s^2/rad^2]
+      scale_invariant: false  # Robust addition: C_t rate times (Ct_hat/C_t nominal)^2, so the adaptation loop is as fast with C_t 50 % low as on the nominal engine; false: the paper's law
     max:
       law: "off"  # MAX adaptation: off, original (eq 38), modified (eq 41)
       gain: 2500.0  # a2 of eqs (38)/(41) [1/(kg s)]

@@ -11,10 +11,12 @@ import numpy as np
 import pytest
 
 from throttle_core import config as cfg
+from throttle_core.adaptation import CtAdaptation
 from throttle_core.metrics import convergence, decay_rate, tracking_error
 from throttle_core.processors import build_engine, stepper_from
 from throttle_core.simulator import load_scenario, simulate
 from throttle_core.surfaces import ManifoldMassSurface
+from throttle_core.teststand import TestStandEngine
 from throttle_core.units import rpm_to_rad_s
 
 S1 = ("speed_surface/state", "s1_rad_s")
@@ -280,3 +282,61 @@ def test_batch_equals_single_runs():
             np.testing.assert_allclose(
                 batch[topic][name][:, i], single[topic][name][:, 0], rtol=0, atol=1e-12
             )
+
+
+def test_scale_invariant_ct_rate_is_the_paper_rate_times_the_squared_ratio():
+    """``ct.scale_invariant`` multiplies eq (39)'s rate by ``(Ct_hat/Ct_nominal)^2``: at
+    ``Ct_hat`` 0.5 one sample moves the estimate a quarter as far as the paper's law, at the
+    nominal 1.0 exactly as far; the paper's step is ``h*beta1*S1/Ct_hat`` with ``beta1 =
+    a1*T_L/J_e`` (5e-4 * 67.7 / 0.35 = 0.0967), 0.012 * 0.0967 * 1 / 0.5 = 2.32e-3."""
+    steps = {}
+    for invariant in (False, True):
+        for start in (0.5, 1.0):
+            est = CtAdaptation(law="modified", scale_invariant=invariant)
+            est.reset(start)
+            steps[(invariant, start)] = est.update(1.0, 67.7) - start
+    paper = 0.012 * 5e-4 * 67.7 / 0.35 / 0.5
+    assert steps[(False, 0.5)] == pytest.approx(paper, rel=1e-12)
+    assert steps[(True, 0.5)] == pytest.approx(0.25 * paper, rel=1e-12)
+    assert steps[(True, 1.0)] == pytest.approx(steps[(False, 1.0)], rel=1e-12)
+
+
+@pytest.mark.parametrize("robust", [False, True])
+def test_ct_50_percent_low_at_1hz_on_the_test_stand(robust):
+    """C_t 50 % low on the test stand, 1 Hz +/-100 rpm, 20 s: with the scale-invariant rate
+    (``config/modes/robust.yaml``) the peak error after 5 s stays under 20 rpm, with the robust
+    additions and with the paper's speed law alike (measured 11.4-12.3 rpm over seeds 1-3 with
+    the robust additions).  Without it the estimate's loop runs at ``sqrt(beta1*T_L/J)/Ct_hat``,
+    twice the nominal 4.2 rad/s, and with the inertia estimate beside it rings up within 20 s
+    (measured 55-280 rpm over seeds 1-3): asserted at least 3 x the error with the option."""
+    peaks = {}
+    for invariant in (False, True):
+        extra = [ROBUST] if robust else []
+        overrides = {
+            "engine_plant": {"plant.ct": 0.5, "duration_s": 20.0},
+            "speed_reference": {"frequency_hz": 1.0},
+            "adaptation": {"ct.scale_invariant": invariant},
+        }
+        sc = load_scenario("fig11_experiment_3hz", *extra, overrides=overrides)
+        out = simulate(sc)
+        peaks[invariant] = tracking_error(out.t, out.speed, out.speed_des, 5.0)["peak_rpm"]
+    assert peaks[True] < 20.0, peaks
+    if robust:
+        assert peaks[False] >= 3.0 * peaks[True], peaks
+
+
+def test_full_load_torque_bounds_what_any_controller_can_follow():
+    """The test stand's full-load torque at 3000 rpm against the sine's torque demand.
+
+    Demand at 3 Hz +/-100 rpm: ``J*A*Omega + T_L + c*w`` = 0.38 * 10.47 * 18.85 + 67.7 +
+    0.01 * 314.2 = 145.8 N m.  The engine's net torque (work and losses both scale with C_t)
+    is linear in C_t: 50 % low gives half the nominal 254 N m, 127 N m, below the demand, so
+    that robustness cell is out of any controller's reach; at 2 Hz (120.8 N m) it is not.
+    """
+    w = rpm_to_rad_s(3000.0)
+    nominal = TestStandEngine().full_load_torque(w)
+    low = TestStandEngine(ct=0.5).full_load_torque(w)
+    assert low == pytest.approx(0.5 * nominal, rel=1e-9)
+    demand = {f: 0.38 * rpm_to_rad_s(100.0) * 2 * np.pi * f + 67.7 + 0.01 * w for f in (2, 3)}
+    assert demand[3] == pytest.approx(145.8, abs=0.1)
+    assert demand[2] < low < demand[3] < nominal

@@ -22,6 +22,22 @@ Euler integration at the sample period; the estimate is projected onto
 ``[min_ratio, max_ratio] * nominal`` after every step, so it never nears zero
 (both sit in denominators).  A non-finite input leaves the estimate unchanged.
 
+Beyond the paper, ``scale_invariant`` (off by default: off is the paper's
+law) multiplies the ``C_t`` rate by ``(Ct_hat/Ct_nominal)^2``.  Why: the
+engine makes ``C_t*T_des/Ct_hat``, so an estimate error ``d`` moves the torque
+by ``-T_des*d/Ct_hat``, and with ``dCt_hat/dt = beta1*S1/Ct_hat`` the pair
+``J*dS1/dt = -T_des*d/Ct_hat``, ``dd/dt = beta1*S1/Ct_hat`` oscillates at
+``w_a = sqrt(beta1*T_des/J)/Ct_hat``: 4.2 rad/s on the nominal engine
+(``beta1`` 0.097, ``T_des`` ~ ``T_L`` 67.7 N m, ``J`` 0.38 kg m^2), twice that
+with ``C_t`` 50 % low, where it meets the speed loop (``lambda1`` 10 1/s
+behind a 50 ms delay) and the two ring up together (measured on the test
+stand at 1 Hz with the robust additions: the estimate swinging 0.34-0.97
+within a few cycles).  With the factor, ``w_a = sqrt(beta1*T_des/J)/Ct_nominal``
+whatever ``C_t`` is.  The sign and the equilibrium are the paper's (the factor
+is positive), and so is its Lyapunov argument: the quadratic parameter term
+becomes ``W = integral from C_t to Ct_hat of (c - C_t)*Ct_nominal^2/(a1*c^2) dc``,
+positive away from ``C_t``, whose derivative cancels the same cross term.
+
 Adaptation holds while ``hold`` is true: the controller passes it when the
 throttle saturates (the ``TC^-1`` argument outside [0, 1]), since ``S1`` and
 ``S2`` then measure the actuator's limit, not a parameter error.  Without the
@@ -90,8 +106,10 @@ class CtAdaptation(_Estimate):
         sample_period=SAMPLE_PERIOD_S,
         inertia=0.35,
         load_torque=67.7,
+        scale_invariant=False,
         n=None,
     ):
+        self.scale_invariant = bool(scale_invariant)
         super().__init__(
             law=law,
             gain=gain,
@@ -117,7 +135,10 @@ class CtAdaptation(_Estimate):
         ok = _finite(xp, s1, regressor)
         s1 = xp.where(ok, s1, 0.0)
         regressor = xp.where(ok, regressor, 0.0)
-        return self._integrate(self.gain * s1 * regressor / self.value, hold)
+        rate = self.gain * s1 * regressor / self.value
+        if self.scale_invariant:
+            rate = rate * (self.value / self.nominal) ** 2
+        return self._integrate(rate, hold)
 
 
 class MaxAdaptation(_Estimate):

@@ -622,6 +622,7 @@ class AdaptationCore(Core):
             sample_period=self.h,
             inertia=p["model.inertia_kg_m2"],
             load_torque=p["model.load_torque_nm"],
+            scale_invariant=p["ct.scale_invariant"],
             n=n,
         )
         self.max = MaxAdaptation(
@@ -646,6 +647,7 @@ class AdaptationCore(Core):
                 max_ratio=p[f"{prefix}.max_ratio"],
             )
         self.ct.set_model(inertia=p["model.inertia_kg_m2"], load_torque=p["model.load_torque_nm"])
+        self.ct.scale_invariant = p["ct.scale_invariant"]
 
     def step(self, stamp_ns, inputs):
         """Estimates after sample k."""

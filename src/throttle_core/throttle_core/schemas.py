@@ -513,8 +513,8 @@ SPEED_SURFACE = Schema(
         Param(
             "robust.inertia_gain",
             0.0,
-            "Inertia estimate: gamma_J of dJ_hat/dt = -gamma_J*S1*wdot_des "
-            "[kg m^2 s/rad^2]; 0: off (the paper's law, J_e fixed)",
+            "Inertia estimate: gamma_J of the instrumental-variable gradient on the equation "
+            "error J_hat*dw/dt - (T(t - t_adv) - T_L) [kg m^2/s]; 0: off (J_e fixed, the paper)",
             low=0.0,
             high=1.0,
         ),
@@ -623,6 +623,12 @@ ADAPTATION = Schema(
             choices=("off", "original", "modified"),
         ),
         Param("ct.gain", 5e-4, "a1 of eqs (32)/(39) [s^2/rad^2]", low=0.0, high=1.0),
+        Param(
+            "ct.scale_invariant",
+            False,
+            "Robust addition: C_t rate times (Ct_hat/C_t nominal)^2, so the adaptation loop is "
+            "as fast with C_t 50 % low as on the nominal engine; false: the paper's law",
+        ),
         Param(
             "max.law",
             "off",

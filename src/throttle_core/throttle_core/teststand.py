@@ -372,6 +372,30 @@ class TestStandEngine:
                 hi = mid
         return pressure, temp, 0.5 * (lo + hi)
 
+    def full_load_torque(self, speed):
+        """Net torque [N m] at ``speed`` [rad/s] with the plate at its widest, in steady state.
+
+        The manifold pressure where the throttle's flow equals the cylinders' (bisection), at
+        the temperature that flow gives: the most the engine can hold at that speed, whatever
+        a controller does.
+        """
+        plate = self.plate_range[1]
+        temp = 305.0
+        for _ in range(30):
+            lo, hi = 1000.0, self.spec.p_ambient
+            for _ in range(60):
+                mid = 0.5 * (lo + hi)
+                if self.throttle_flow(plate, mid) > self.cylinder_flow(speed, mid, temp):
+                    lo = mid
+                else:
+                    hi = mid
+            pressure = 0.5 * (lo + hi)
+            new = self.manifold_temperature(self.cylinder_flow(speed, pressure, temp))
+            if abs(new - temp) < 1e-9:
+                break
+            temp = new
+        return self.mean_torque(speed, pressure, temp)
+
     def reset(self, speed, t=0.0):
         """Start in equilibrium at ``speed`` [rad/s] against the load at time ``t``."""
         s = self.spec
