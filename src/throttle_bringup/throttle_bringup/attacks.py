@@ -65,12 +65,11 @@ from .faults import (
     armed_before,
     campaign_parser,
     chosen_realtime,
-    fresh_folder,
     report_campaign,
     with_reruns,
 )
 from .graph import DEFAULT_NAMESPACE, executable_path
-from .run import GraphRunner, choose_domain, log_says
+from .run import GraphRunner, choose_domain, fresh_folder, log_says
 
 SCENARIO = "fig09_experiment_1hz"
 HOUR_NS = 3600 * 10**9

@@ -26,7 +26,6 @@ import json
 import math
 import multiprocessing
 import os
-import shutil
 import signal
 import sys
 import tempfile
@@ -45,7 +44,7 @@ from throttle_core.report import table
 from throttle_core.schemas import SAFE_DEG, SAMPLE_PERIOD
 from throttle_nodes import realtime as rt
 
-from .run import GraphRunner
+from .run import GraphRunner, fresh_folder
 
 H = SAMPLE_PERIOD.default
 #: The safe command must come within this many periods of the fault (36 ms).
@@ -428,13 +427,6 @@ CASES = [
         cpu_load,
     ),
 ]
-
-
-def fresh_folder(folder: Path) -> Path:
-    """A case's run folder, emptied of an earlier run's (a recorder never writes over a bag)."""
-    if folder.is_dir():
-        shutil.rmtree(folder)
-    return folder
 
 
 #: A failed case is run again (at most :data:`RERUNS` times) if, during its run, some CPU of the

@@ -35,7 +35,7 @@ from throttle_core.config import config_dir, load_scenario  # noqa: E402
 from throttle_core.metrics import tracking_error  # noqa: E402
 from throttle_core.simulator import simulate  # noqa: E402
 
-from .run import GraphRunner  # noqa: E402
+from .run import GraphRunner, fresh_folder  # noqa: E402
 
 #: scenario -> (figures it gives, the paper's claim)
 PAPER = {
@@ -90,7 +90,7 @@ def run_scenario(name: str, folder: Path, offline: bool, env=None):
     if offline:
         write_offline_bag(simulate(scenario), bag)
     else:
-        result = GraphRunner(name, out=folder / name, env=env).run(timeout_s=600)
+        result = GraphRunner(name, out=fresh_folder(folder / name), env=env).run(timeout_s=600)
         if not result.ok:
             raise RuntimeError(f"{name}: " + "; ".join(result.failures))
     return aligned(read_bag(bag), scenario), scenario

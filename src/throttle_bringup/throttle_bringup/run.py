@@ -98,6 +98,14 @@ def cpu_seconds(pid: int) -> float:
         return float("nan")
 
 
+def fresh_folder(folder: Path) -> Path:
+    """A run's folder, emptied of an earlier run's (a recorder never writes over a bag): the
+    campaigns and the figures own their output folders and rerun into them."""
+    if folder.is_dir():
+        shutil.rmtree(folder)
+    return folder
+
+
 class GraphRunner:
     """Start, watch and stop the processes of one run."""
 
