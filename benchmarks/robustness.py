@@ -98,18 +98,22 @@ def run_cell(job):
     return (rms if np.isfinite(rms) else 1e9), (peak if np.isfinite(peak) else 1e9)
 
 
-def torque_budget(error, freq):
-    """(asked, available) [N m]: the sine's peak torque demand and the full-load torque."""
+def torque_budget(error, freqs):
+    """``{frequency: (asked, available)}`` [N m]: the sine's peak torque demand and the row's
+    full-load torque (one engine, one steady state, for all frequencies)."""
     scenario = load_scenario(SCENARIO, overrides={"engine_plant": dict(ERRORS[error])})
     p = scenario.params["engine_plant"]
     engine = TestStandEngine.from_params(
         p, ct=p["plant.ct"], max_flow=p["plant.max_kg_s"], inertia=p["plant.inertia_kg_m2"]
     )
     speed = rpm_to_rad_s(scenario.params["speed_reference"]["mean_rpm"])
-    accel = rpm_to_rad_s(FREQUENCIES[freq]) * 2.0 * np.pi * freq
-    asked = p["plant.inertia_kg_m2"] * accel + p["load.torque_nm"]
-    asked += engine.spec.dyno_viscous * speed
-    return asked, engine.full_load_torque(speed)
+    drag = engine.spec.dyno_viscous * speed
+    available = engine.full_load_torque(speed)
+    budget = {}
+    for f in freqs:
+        accel = rpm_to_rad_s(FREQUENCIES[f]) * 2.0 * np.pi * f
+        budget[f] = (p["plant.inertia_kg_m2"] * accel + p["load.torque_nm"] + drag, available)
+    return budget
 
 
 def sweep(seeds: int, duration: float, settle: float, workers: int, errors=None, freqs=None):
@@ -125,8 +129,7 @@ def sweep(seeds: int, duration: float, settle: float, workers: int, errors=None,
         got = np.array(out[i * seeds : (i + 1) * seeds])
         cells[key] = {"rms_rpm": float(np.median(got[:, 0])), "peak_rpm": float(got[:, 1].max())}
     for e in errors:
-        for f in freqs:
-            asked, available = torque_budget(e, f)
+        for f, (asked, available) in torque_budget(e, freqs).items():
             for c in CONTROLLERS:
                 cells[(c, e, f)].update(
                     torque_asked_nm=asked,
