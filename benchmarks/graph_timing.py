@@ -39,7 +39,7 @@ import numpy as np
 from throttle_bags.analysis import diagnostics_summary, outcome
 from throttle_bags.reader import aligned, read_bag
 from throttle_bringup.run import GraphRunner
-from throttle_core.report import table
+from throttle_core.report import markdown_table, table
 
 SCENARIO = "fig11_experiment_3hz"
 H = 0.012
@@ -160,35 +160,36 @@ def markdown(results) -> str:
         f"Real time, {results['seconds']:g} s per run, {results['repeats']} run(s) each "
         "(medians; trips and holds summed):",
         "",
-        "| grouping | realtime | load | rate [Hz] | jitter [ms] | longest gap [ms] | latency "
-        "median / p99 / max [ms] | late (> 12 ms) | false trips | holds (plate safe) [ms] | "
-        "CPU % (largest process) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
+    heads = ["grouping", "realtime", "load", "rate [Hz]", "jitter [ms]", "longest gap [ms]"]
+    heads += ["latency median / p99 / max [ms]", "late (> 12 ms)", "false trips"]
+    heads += ["holds (plate safe) [ms]", "CPU % (largest process)"]
+    cells = []
     for r in results["realtime"]:
         cpu = max(r["cpu_percent"].items(), key=lambda kv: kv[1]) if r["cpu_percent"] else ("-", 0)
-        lines.append(
-            f"| {r['grouping']} | {r['realtime']} | {r['load']} | {r['rate_hz']:.2f} | "
-            f"{r['jitter_ms']:.2f} | {r['longest_gap_ms']:.1f} | {r['latency_median_ms']:.2f} / "
-            f"{r['latency_p99_ms']:.2f} / {r['latency_max_ms']:.1f} | {r['late']:g} of "
-            f"{r['samples']:g} | {r['trips']} | {r['holds']} ({r['held_ms']:.0f}) | "
-            f"{cpu[0]} {cpu[1]:.0f} |"
+        cells.append(
+            [r["grouping"], r["realtime"], r["load"], f"{r['rate_hz']:.2f}"]
+            + [f"{r['jitter_ms']:.2f}", f"{r['longest_gap_ms']:.1f}"]
+            + [
+                f"{r['latency_median_ms']:.2f} / {r['latency_p99_ms']:.2f} / "
+                f"{r['latency_max_ms']:.1f}",
+                f"{r['late']:g} of {r['samples']:g}",
+                r["trips"],
+                f"{r['holds']} ({r['held_ms']:.0f})",
+                f"{cpu[0]} {cpu[1]:.0f}",
+            ]
         )
+    lines.append(markdown_table(heads, cells))
     if not results["lockstep"]:
         return "\n".join(lines) + "\n"
-    lines += [
-        "",
-        "Lock-step, the 10 s scenario:",
-        "",
-        "| grouping | whole run [s] | x real time | sample loop [s] | x real time |",
-        "|---|---|---|---|---|",
+    lines += ["", "Lock-step, the 10 s scenario:", ""]
+    heads = ["grouping", "whole run [s]", "x real time", "sample loop [s]", "x real time"]
+    cells = [
+        [r["grouping"], f"{r['wall_s']:.1f}", f"{r['x_real_time_run']:.2f}"]
+        + [f"{r['loop_s']:.2f}", f"{r['x_real_time_loop']:.2f}"]
+        for r in results["lockstep"]
     ]
-    for r in results["lockstep"]:
-        lines.append(
-            f"| {r['grouping']} | {r['wall_s']:.1f} | {r['x_real_time_run']:.2f} | "
-            f"{r['loop_s']:.2f} | {r['x_real_time_loop']:.2f} |"
-        )
-    return "\n".join(lines) + "\n"
+    return "\n".join(lines + [markdown_table(heads, cells)]) + "\n"
 
 
 def main(argv=None) -> int:

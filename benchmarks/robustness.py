@@ -42,6 +42,7 @@ import numpy as np  # noqa: E402
 
 from throttle_core.config import config_dir, load_scenario  # noqa: E402
 from throttle_core.metrics import tracking_error  # noqa: E402
+from throttle_core.report import markdown_table  # noqa: E402
 from throttle_core.simulator import simulate  # noqa: E402
 from throttle_core.teststand import TestStandEngine  # noqa: E402
 from throttle_core.units import rpm_to_rad_s  # noqa: E402
@@ -149,7 +150,13 @@ def markdown(errors, freqs, cells, meta) -> str:
         f"({meta['wall_s']:.0f} s on {meta['workers']} workers).",
         "",
     ]
-    head = " | ".join(f"{f:g} Hz +/-{FREQUENCIES[f]:g}" for f in freqs)
+    heads = ["model error"] + [f"{f:g} Hz +/-{FREQUENCIES[f]:g}" for f in freqs]
+
+    def cell(c):
+        text = f"{c['peak_rpm']:.0f}" if c["peak_rpm"] < 1e4 else "unstable"
+        text = f"**{text}**" if c["peak_rpm"] < LIMIT_RPM else text
+        return text if c["feasible"] else f"{text} (n/a)"
+
     for ctl in CONTROLLERS:
         inside = sum(cells[(ctl, e, f)]["peak_rpm"] < LIMIT_RPM for e in errors for f in freqs)
         feasible = sum(cells[(ctl, e, f)]["feasible"] for e in errors for f in freqs)
@@ -157,18 +164,11 @@ def markdown(errors, freqs, cells, meta) -> str:
             f"{ctl}: {inside} of {len(errors) * len(freqs)} cells under {LIMIT_RPM:g} rpm "
             f"({feasible} feasible)",
             "",
-            f"| model error | {head} |",
-            "|---|" + "---|" * len(freqs),
+            markdown_table(
+                heads, [[e] + [cell(cells[(ctl, e, f)]) for f in freqs] for e in errors]
+            ),
+            "",
         ]
-        for e in errors:
-            row = []
-            for f in freqs:
-                peak = cells[(ctl, e, f)]["peak_rpm"]
-                text = f"{peak:.0f}" if peak < 1e4 else "unstable"
-                text = f"**{text}**" if peak < LIMIT_RPM else text
-                row.append(text if cells[(ctl, e, f)]["feasible"] else f"{text} (n/a)")
-            lines.append(f"| {e} | " + " | ".join(row) + " |")
-        lines.append("")
     return "\n".join(lines)
 
 

@@ -35,6 +35,7 @@ import numpy as np
 
 from throttle_core.config import config_dir, load_scenario
 from throttle_core.metrics import throttle_activity, tracking_error
+from throttle_core.report import markdown_table
 from throttle_core.simulator import simulate
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -171,30 +172,31 @@ def markdown(results) -> str:
         "",
         "## Control accuracy (offline simulator, medians over seeds)",
         "",
-        "| scenario | controller | RMS [rpm] | peak [rpm] | worst peak [rpm] | effort [deg/s] |",
-        "|---|---|---|---|---|---|",
     ]
-    for r in results["accuracy"]:
-        lines.append(
-            f"| {r['scenario']} | {r['controller']} | {r['rms_rpm']:.2f} | {r['peak_rpm']:.2f} | "
-            f"{r['worst_peak_rpm']:.2f} | {r['effort_deg_s']:.1f} |"
-        )
+    heads = ["scenario", "controller", "RMS [rpm]", "peak [rpm]", "worst peak [rpm]"]
+    heads += ["effort [deg/s]"]
+    cells = [
+        [r["scenario"], r["controller"], f"{r['rms_rpm']:.2f}", f"{r['peak_rpm']:.2f}"]
+        + [f"{r['worst_peak_rpm']:.2f}", f"{r['effort_deg_s']:.1f}"]
+        for r in results["accuracy"]
+    ]
+    lines.append(markdown_table(heads, cells))
     if "graph" in results:
         rt, ls = results["graph"]["realtime"], results["graph"]["lockstep"]
-        lines += [
-            "",
-            "## Node graph (control grouping)",
-            "",
-            "| mode | seconds | rate [Hz] | latency median / p99 / max [ms] | late | trips | "
-            "holds | x real time (loop) |",
-            "|---|---|---|---|---|---|---|---|",
-            f"| real time | {rt['seconds']:.0f} | {rt['rate_hz']:.2f} | "
-            f"{rt['latency_median_ms']:.2f} / "
-            f"{rt['latency_p99_ms']:.2f} / {rt['latency_max_ms']:.1f} | {rt['late']} | "
-            f"{rt['trips']} | {rt['holds']} | 1 |",
-            f"| lock-step | 10 | - | - | - | - | - | {ls['x_real_time_run']:.2f} "
-            f"({ls['x_real_time_loop']:.2f}) |",
+        heads = ["mode", "seconds", "rate [Hz]", "latency median / p99 / max [ms]", "late"]
+        heads += ["trips", "holds", "x real time (loop)"]
+        latency = (
+            f"{rt['latency_median_ms']:.2f} / {rt['latency_p99_ms']:.2f} / "
+            f"{rt['latency_max_ms']:.1f}"
+        )
+        cells = [
+            ["real time", f"{rt['seconds']:.0f}", f"{rt['rate_hz']:.2f}", latency, rt["late"]]
+            + [rt["trips"], rt["holds"], 1],
+            ["lock-step", 10]
+            + ["-"] * 5
+            + [f"{ls['x_real_time_run']:.2f} ({ls['x_real_time_loop']:.2f})"],
         ]
+        lines += ["", "## Node graph (control grouping)", "", markdown_table(heads, cells)]
     o = results["offline"]
     lines += [
         "",

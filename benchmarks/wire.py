@@ -23,6 +23,7 @@ from pathlib import Path
 from rclpy.serialization import deserialize_message, serialize_message
 
 from throttle_core.registry import TOPICS
+from throttle_core.report import markdown_table
 from throttle_core.schemas import SAMPLE_PERIOD_S
 from throttle_nodes import interfaces as itf
 
@@ -81,16 +82,17 @@ def markdown(rows, repeats, number) -> str:
         f"Microseconds per message, medians of {repeats} x {number} calls in one process, no DDS "
         "(rclpy: the message object and its (de)serialisation; bytes: the codec's layout):",
         "",
-        "| topic | bytes | write: rclpy / bytes [us] | read: rclpy / bytes [us] |",
-        "|---|---|---|---|",
     ]
-    for r in rows:
-        lines.append(
-            f"| `{r['topic']}` | {r['bytes']} | {r['write_rclpy_us']:.1f} / "
-            f"{r['write_bytes_us']:.1f} ({r['write_ratio']:.1f} x) | {r['read_rclpy_us']:.1f} / "
-            f"{r['read_bytes_us']:.1f} ({r['read_ratio']:.1f} x) |"
-        )
-    return "\n".join(lines) + "\n"
+    heads = ["topic", "bytes", "write: rclpy / bytes [us]", "read: rclpy / bytes [us]"]
+    cells = [
+        [f"`{r['topic']}`", r["bytes"]]
+        + [
+            f"{r[f'{way}_rclpy_us']:.1f} / {r[f'{way}_bytes_us']:.1f} ({r[f'{way}_ratio']:.1f} x)"
+            for way in ("write", "read")
+        ]
+        for r in rows
+    ]
+    return "\n".join(lines + [markdown_table(heads, cells)]) + "\n"
 
 
 def main(argv=None) -> int:

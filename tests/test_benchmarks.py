@@ -95,3 +95,24 @@ def test_robustness_map_tiny_measures_the_inertia_error(tmp_path):
         cells[(c, "test stand as is", 3.0)]["peak_rpm"] for c in ("paper laws", "robust additions")
     )
     assert (tmp_path / "robustness.png").stat().st_size > 10_000
+    # Every tiny cell is within the engine: the most asked, J_e +30 % at 3 Hz, is 0.455 * 10.47 *
+    # 18.85 + 67.7 + 0.01 * 314.2 = 160.6 N m against its 254 N m at full throttle.
+    assert all(c["feasible"] for c in cells.values())
+    assert max(c["torque_asked_nm"] for c in cells.values()) == pytest.approx(160.6, abs=0.1)
+    # The markdown: per controller one table, every row as many cells as the heading (model
+    # error and two frequencies), a cell bold exactly when its peak is under 20 rpm.
+    rows = [
+        line.strip("|").split(" | ")
+        for line in (tmp_path / "robustness.md").read_text().splitlines()
+        if line.startswith("| ") and not line.startswith("| model error")
+    ]
+    assert len(rows) == 3 * 2 and all(len(r) == 3 for r in rows)
+    shown = [cell.strip() for r in rows for cell in r[1:]]
+    order = [
+        (ctl, e, f)
+        for ctl in ("paper laws", "robust additions", "fair PI")
+        for e in ("test stand as is", heavy)
+        for f in (1.0, 3.0)
+    ]
+    for text, key in zip(shown, order):
+        assert text.startswith("**") == (cells[key]["peak_rpm"] < 20.0), (text, key)

@@ -20,6 +20,7 @@ from throttle_core.registry import (  # noqa: E402
     publishers,
     subscribers,
 )
+from throttle_core.report import markdown_table  # noqa: E402
 
 LAYOUT = {
     "signals": "named signals: {}",
@@ -39,10 +40,9 @@ def _who(names):
 
 def table() -> str:
     """The markdown table."""
-    lines = [
-        "| topic | type | signals (unit in the name) | rate | QoS | publisher | subscribers |",
-        "|---|---|---|---|---|---|---|",
-    ]
+    heads = ["topic", "type", "signals (unit in the name)", "rate", "QoS", "publisher"]
+    heads += ["subscribers"]
+    cells = []
     for t in TOPICS.values():
         reliability, durability, depth = QOS[t.qos]
         writers = f" (writers {WRITER_DEPTH})" if t.qos != "diagnostics" else ""
@@ -53,12 +53,12 @@ def table() -> str:
             pubs, subs = ["every node"], ["engine_plant (start gate)", "recorder", "monitoring"]
         else:
             pubs, subs = publishers(t.name), subscribers(t.name)
-        lines.append(
-            f"| `{t.name}` | `{t.msg_type}` | {signals}; {t.description} | {t.rate} | "
-            f"{reliability}, {durability}, keep-last {depth}{writers} | {_who(pubs)} | "
-            f"{_who(subs)} |"
+        cells.append(
+            [f"`{t.name}`", f"`{t.msg_type}`", f"{signals}; {t.description}", t.rate]
+            + [f"{reliability}, {durability}, keep-last {depth}{writers}"]
+            + [_who(pubs), _who(subs)]
         )
-    return "\n".join(lines)
+    return markdown_table(heads, cells)
 
 
 if __name__ == "__main__":

@@ -40,7 +40,7 @@ from throttle_bags.reader import aligned, read_bag
 from throttle_core.config import default_maps_file, load_scenario
 from throttle_core.maps import MapError
 from throttle_core.metrics import tracking_error
-from throttle_core.report import table
+from throttle_core.report import markdown_table, table
 from throttle_core.schemas import SAFE_DEG, SAMPLE_PERIOD
 from throttle_nodes import realtime as rt
 
@@ -531,18 +531,15 @@ COLUMNS = [
 
 def markdown(rows, columns=COLUMNS) -> str:
     """A campaign's table in markdown (for the README): floats to 0.1, NaN as '-'."""
-    lines = ["| " + " | ".join(h for _, h in columns) + " |", "|" + "---|" * len(columns)]
-    for r in rows:
-        cells = []
-        for key, _ in columns:
-            v = r.get(key, "")
-            cells.append(
-                "-"
-                if isinstance(v, float) and math.isnan(v)
-                else (f"{v:.1f}" if isinstance(v, float) else str(v))
-            )
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines)
+
+    def cell(v):
+        if isinstance(v, float):
+            return "-" if math.isnan(v) else f"{v:.1f}"
+        return str(v)
+
+    return markdown_table(
+        [h for _, h in columns], [[cell(r.get(key, "")) for key, _ in columns] for r in rows]
+    )
 
 
 def campaign_parser(description: str, subject: str) -> argparse.ArgumentParser:

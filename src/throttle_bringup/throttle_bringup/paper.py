@@ -33,6 +33,7 @@ from throttle_bags.offline_bag import write_offline_bag  # noqa: E402
 from throttle_bags.reader import aligned, read_bag  # noqa: E402
 from throttle_core.config import config_dir, load_scenario  # noqa: E402
 from throttle_core.metrics import tracking_error  # noqa: E402
+from throttle_core.report import markdown_table  # noqa: E402
 from throttle_core.simulator import simulate  # noqa: E402
 
 from .run import GraphRunner, fresh_folder  # noqa: E402
@@ -269,9 +270,8 @@ def claims(seeds=(1, 2, 3, 4, 5)) -> list[dict]:
 
 def claims_markdown(rows) -> str:
     """The claims table."""
-    lines = ["| the paper says | measured here | verdict |", "|---|---|---|"]
-    lines += [f"| {r['claim']} | {r['measured']} | {r['verdict']} |" for r in rows]
-    return "\n".join(lines) + "\n"
+    heads = ["the paper says", "measured here", "verdict"]
+    return markdown_table(heads, [[r["claim"], r["measured"], r["verdict"]] for r in rows]) + "\n"
 
 
 def report(rows, source: str) -> str:
@@ -282,20 +282,20 @@ def report(rows, source: str) -> str:
         "Tracking error of the true speed against the reference after each scenario's "
         "settling time; the PI baseline runs the same scenario (offline).",
         "",
-        "| fig. | scenario | paper | RMS [rpm] | peak [rpm] | PI RMS [rpm] | C_t est. / truth "
-        "| MAX est. / truth |",
-        "|---|---|---|---|---|---|---|---|",
     ]
+    heads = ["fig.", "scenario", "paper", "RMS [rpm]", "peak [rpm]", "PI RMS [rpm]"]
+    heads += ["C_t est. / truth", "MAX est. / truth"]
+    cells = []
     for row in rows:
         m = row["metrics"]
         ct = m.get("ct_hat", {}).get("final_ratio", float("nan"))
         mx = m.get("max_hat", {}).get("final_ratio", float("nan"))
-        lines.append(
-            f"| {row['figures']} | `{row['scenario']}` | {row['claim']} | "
-            f"{m['tracking']['rms_rpm']:.2f} | {m['tracking']['peak_rpm']:.2f} | "
-            f"{m['pi']['rms_rpm']:.1f} | {ct:.3f} | {mx:.3f} |"
+        cells.append(
+            [row["figures"], f"`{row['scenario']}`", row["claim"]]
+            + [f"{m['tracking']['rms_rpm']:.2f}", f"{m['tracking']['peak_rpm']:.2f}"]
+            + [f"{m['pi']['rms_rpm']:.1f}", f"{ct:.3f}", f"{mx:.3f}"]
         )
-    return "\n".join(lines) + "\n"
+    return "\n".join(lines + [markdown_table(heads, cells)]) + "\n"
 
 
 def main(argv=None) -> int:

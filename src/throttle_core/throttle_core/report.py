@@ -1,4 +1,5 @@
-"""Plain-text tables of run metrics (the error table ``make run`` prints)."""
+"""Tables: plain text for the terminal (the error table ``make run`` prints) and markdown for
+the README (every benchmark's and campaign's table)."""
 
 from __future__ import annotations
 
@@ -25,4 +26,11 @@ def table(rows: list[dict], columns: list[tuple[str, str]]) -> str:
         for r in cells
     ]
     lines.insert(1, "  ".join("-" * w for w in widths))
+    return "\n".join(lines)
+
+
+def markdown_table(headings, rows) -> str:
+    """A markdown table: ``headings`` and ``rows`` (sequences of cells, already formatted)."""
+    lines = ["| " + " | ".join(headings) + " |", "|" + "---|" * len(headings)]
+    lines += ["| " + " | ".join(str(cell) for cell in row) + " |" for row in rows]
     return "\n".join(lines)
