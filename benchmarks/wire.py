@@ -24,27 +24,9 @@ from rclpy.serialization import deserialize_message, serialize_message
 
 from throttle_core.registry import TOPICS
 from throttle_core.report import markdown_table
-from throttle_core.schemas import SAMPLE_PERIOD_S
 from throttle_nodes import interfaces as itf
 
 STAMP = 1_234_567_890_123
-
-
-def sample_values(topic: str) -> dict:
-    """Representative values: every signal, the default 21-point preview (0.24 s / 12 ms + 1)."""
-    layout = TOPICS[topic].layout
-    if layout == "trajectory":
-        n = 21
-        return {
-            "speed_rad_s": 314.0,
-            "accel_rad_s2": 1.0,
-            "preview_offsets_s": [i * SAMPLE_PERIOD_S for i in range(n)],
-            "preview_speed_rad_s": [314.0 + i for i in range(n)],
-            "preview_accel_rad_s2": [1.0 + i for i in range(n)],
-        }
-    if layout == "temperature":
-        return {"temperature_k": 300.0}
-    return {s: 1.0 + i for i, s in enumerate(itf.codec(topic).signals)}
 
 
 def _median_us(func, repeats, number) -> float:
@@ -54,7 +36,7 @@ def _median_us(func, repeats, number) -> float:
 def measure(topic, repeats, number) -> dict:
     """Microseconds per message, both ways, for one topic."""
     codec = itf.codec(topic)
-    values = sample_values(topic)
+    values = itf.example_values(topic)
     data = codec.encode_bytes(STAMP, values)
     reader = itf.codec(topic)
     reader.decode_bytes(data)  # the shape learnt, as after a node's first message

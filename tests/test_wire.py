@@ -13,7 +13,6 @@ from rclpy.serialization import deserialize_message, serialize_message
 from rosbags.typesys import Stores, get_typestore
 
 from throttle_core.registry import TOPICS
-from throttle_core.schemas import SAMPLE_PERIOD_S
 from throttle_nodes import cdr
 from throttle_nodes import interfaces as itf
 
@@ -22,29 +21,10 @@ STAMP = 1_234 * 1_000_000_000 + 567_890_123  # sec and nanosec both non-zero
 WIRE_TOPICS = sorted(t for t, spec in TOPICS.items() if spec.layout in itf._CODECS)
 
 
-def _values(topic: str, points: int = 21) -> dict:
-    """Distinct values for every signal of ``topic`` (a trajectory: ``points`` points 12 ms apart,
-    the default preview: 0.24 s / 12 ms + 1 = 21)."""
-    layout = TOPICS[topic].layout
-    if layout == "trajectory":
-        offsets = [i * SAMPLE_PERIOD_S for i in range(points)]
-        speeds = [314.0 + 0.5 * i for i in range(points)]
-        accels = [-2.0 + 0.25 * i for i in range(points)]
-        values = {"speed_rad_s": speeds[0], "accel_rad_s2": accels[0]}
-        if points > 1:
-            values.update(
-                preview_offsets_s=offsets, preview_speed_rad_s=speeds, preview_accel_rad_s2=accels
-            )
-        return values
-    if layout == "temperature":
-        return {"temperature_k": 301.5}
-    return {s: 0.125 + 1.5 * i for i, s in enumerate(itf.codec(topic).signals)}
-
-
 @pytest.mark.parametrize("topic", WIRE_TOPICS)
 def test_our_bytes_are_the_message_rclpy_and_rosbags_read(topic):
     codec = itf.codec(topic)
-    values = _values(topic)
+    values = itf.example_values(topic)
     ours = codec.encode_bytes(STAMP, values)
     # rclpy reads them as the message the codec builds
     assert deserialize_message(ours, codec.msg_class) == codec.encode(STAMP, values)
@@ -57,7 +37,7 @@ def test_our_bytes_are_the_message_rclpy_and_rosbags_read(topic):
 
 def test_trajectory_bytes_without_a_preview():
     codec = itf.codec("speed_reference")
-    values = _values("speed_reference", points=1)
+    values = itf.example_values("speed_reference", points=1)
     ours = codec.encode_bytes(STAMP, values)
     assert deserialize_message(ours, codec.msg_class) == codec.encode(STAMP, values)
     assert itf.codec("speed_reference").decode_bytes(ours) == (STAMP, values)
@@ -66,7 +46,7 @@ def test_trajectory_bytes_without_a_preview():
 @pytest.mark.parametrize("topic", WIRE_TOPICS)
 def test_bytes_are_read_in_place_to_what_rclpy_reads(topic, monkeypatch):
     codec = itf.codec(topic)
-    values = _values(topic)
+    values = itf.example_values(topic)
     ours = codec.encode_bytes(STAMP, values)
     expected = codec.decode(deserialize_message(ours, codec.msg_class))
     reader = itf.codec(topic)
@@ -81,7 +61,7 @@ def test_bytes_are_read_in_place_to_what_rclpy_reads(topic, monkeypatch):
 def test_rclpy_bytes_with_their_own_padding_are_read_through_rclpy():
     """rclpy leaves padding bytes as they were in memory: not ours, so read the general way."""
     codec = itf.codec("sensor_filters/state")
-    values = _values("sensor_filters/state")
+    values = itf.example_values("sensor_filters/state")
     theirs = serialize_message(codec.encode(STAMP, values))
     reader = itf.codec("sensor_filters/state")
     reader.decode_bytes(codec.encode_bytes(STAMP, values))  # learns the shape
@@ -115,7 +95,7 @@ def test_every_corrupted_byte_reads_as_rclpy_reads_it(topic, monkeypatch):
     some values; every other byte string goes through rclpy: either way the same outcome.
     Each byte in turn is changed (+1 and to 0xFF) and the message also cut short."""
     codec = itf.codec(topic)
-    good = codec.encode_bytes(STAMP, _values(topic))
+    good = codec.encode_bytes(STAMP, itf.example_values(topic))
     reader = itf.codec(topic)
     reader.decode_bytes(good)
     general = []  # the codec's calls of rclpy's deserialisation
@@ -173,11 +153,13 @@ def test_learnt_shapes_are_bounded_and_foreign_ones_do_not_displace_ours(monkeyp
     right through rclpy; the codec learns at most MAX_LAYOUTS shapes, so a publisher cycling
     through shapes costs no layout building after the first few, and ours stays read in place."""
     cls = itf.codec("speed_reference").msg_class
-    genuine = itf.codec("speed_reference").encode_bytes(STAMP, _values("speed_reference"))
+    genuine = itf.codec("speed_reference").encode_bytes(
+        STAMP, itf.example_values("speed_reference")
+    )
     reader = itf.codec("speed_reference")
     expected = reader.decode_bytes(genuine)  # ours first, as at a node's start
     for k in range(2 * itf.Codec.MAX_LAYOUTS):
-        values = _values("speed_reference")
+        values = itf.example_values("speed_reference")
         values["preview_offsets_s"] = [i * (0.013 + 0.001 * k) for i in range(21)]
         foreign = itf.codec("speed_reference").encode_bytes(STAMP, values)
         assert len(foreign) == len(genuine)  # 21 points: the same size, another shape

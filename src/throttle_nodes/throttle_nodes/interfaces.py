@@ -29,6 +29,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.serialization import deserialize_message
 
 from throttle_core.registry import QOS, TOPICS, WRITER_DEPTH
+from throttle_core.schemas import SAMPLE_PERIOD_S
 from throttle_core.timing import ns as to_ns
 from throttle_nodes import cdr
 
@@ -483,6 +484,28 @@ _CODECS = {
 def codec(topic: str) -> Codec:
     """A new codec for ``topic`` (each publisher owns one: it keeps its message)."""
     return _CODECS[TOPICS[topic].layout](topic)
+
+
+def example_values(topic: str, points: int = 21) -> dict:
+    """Distinct, valid values for every signal of ``topic`` (tests and the wire benchmark).
+
+    A trajectory gets ``points`` points one sample period apart (the default preview: 0.24 s /
+    12 ms + 1 = 21); one point is the reference alone, without a preview.
+    """
+    layout = TOPICS[topic].layout
+    if layout == "trajectory":
+        offsets = [i * SAMPLE_PERIOD_S for i in range(points)]
+        speeds = [314.0 + 0.5 * i for i in range(points)]
+        accels = [-2.0 + 0.25 * i for i in range(points)]
+        values = {"speed_rad_s": speeds[0], "accel_rad_s2": accels[0]}
+        if points > 1:
+            values.update(
+                preview_offsets_s=offsets, preview_speed_rad_s=speeds, preview_accel_rad_s2=accels
+            )
+        return values
+    if layout == "temperature":
+        return {"temperature_k": 301.5}
+    return {s: 0.125 + 1.5 * i for i, s in enumerate(codec(topic).signals)}
 
 
 def finite(*values) -> bool:
