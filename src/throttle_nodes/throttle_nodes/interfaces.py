@@ -342,6 +342,10 @@ class TrajectoryCodec(Codec):
     (point 0 = now); decoded to the same.  A single point means no preview.
     """
 
+    def __init__(self, topic: str):
+        super().__init__(topic)
+        self._last_offsets = None  # (offsets [s], their ns): the shape of the last values
+
     def encode(self, stamp_ns, values):
         """The message for ``values`` (see :meth:`Codec.encode`)."""
         offsets = values.get("preview_offsets_s") or [0.0]
@@ -397,7 +401,7 @@ class TrajectoryCodec(Codec):
     def shape(self, values):
         """The points' times from start [ns]."""
         offsets = values.get("preview_offsets_s") or [0.0]
-        last = getattr(self, "_last_offsets", None)
+        last = self._last_offsets
         if last is None or last[0] != offsets:
             self._last_offsets = last = (
                 list(offsets),
