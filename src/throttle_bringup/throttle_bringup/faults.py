@@ -353,7 +353,7 @@ def cpu_load(folder, grouping, hogs=2, realtime=False):
         "closed_ms": math.nan,
         "armed": armed,
         "data_lost": f"{int(np.sum(latency > H))} late of {latency.size}",
-        "pass": result.ok and armed and err["rms_rpm"] < 20.0,
+        "pass": bool(result.ok and armed and err["rms_rpm"] < 20.0),  # not numpy's bool (JSON)
         "note": f"RMS {err['rms_rpm']:.1f} rpm, latency p99 "
         f"{np.percentile(latency, 99) * 1e3:.1f} ms; {why}",
     }
