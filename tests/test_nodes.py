@@ -372,12 +372,25 @@ def test_actuator_holds_on_a_short_silence_and_trips_on_a_long_one(ros):
     cmds = feed.collect("throttle/command")
     states = feed.collect("manifold_surface/state")
 
+    older = "sample: older than the last command"
+
     def sample(plate_deg=37.0):
-        # the answer to this sample (not a safe command the watchdog sent meanwhile)
-        stamp = feed.now()
-        manifold_sample(feed, stamp, 0.0028, plate_deg)
-        assert ros.spin_until(lambda: any(c[0] == stamp for c in cmds))
-        return next(c for c in cmds if c[0] == stamp)[1]["plate_rad"] / DEG
+        # The answer to this sample (not a safe command the watchdog sent meanwhile).  While the
+        # inputs are stale the watchdog sends the safe command every period, stamped with the
+        # node's clock, and a sample stamped before one of those is refused as older than the
+        # last command (commands go out in stamp order, by design).  On a busy machine the
+        # sample can lose that race: it is then sent again, for that refusal only, at most 3 x.
+        for _ in range(3):
+            refused = node.refused.get(older, 0)
+            stamp = feed.now()
+            manifold_sample(feed, stamp, 0.0028, plate_deg)
+            assert ros.spin_until(
+                lambda: any(c[0] == stamp for c in cmds) or node.refused.get(older, 0) > refused
+            )
+            answer = [c for c in cmds if c[0] == stamp]
+            if answer:
+                return answer[0][1]["plate_rad"] / DEG
+        raise AssertionError("3 samples in a row older than the watchdog's commands")
 
     node.trigger_configure()
     node.trigger_activate()
