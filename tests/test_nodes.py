@@ -317,6 +317,30 @@ def manifold_sample(feed, stamp, mass_des, plate_deg=37.0, w=314.16, mass=0.0028
     feed.send("engine/throttle_position", stamp, {"plate_rad": plate_deg * DEG})
 
 
+OLDER = "sample: older than the last command"
+
+
+def answered_sample(ros, feed, node, cmds, plate_deg=37.0):
+    """Send a sample stamped now; the plate angle [deg] of the command answering it.
+
+    While the inputs are stale the actuator's watchdog sends the safe command every period,
+    stamped with the node's clock, and a sample stamped before one of those is refused as older
+    than the last command (commands go out in stamp order, by design).  On a busy machine a
+    sample can lose that race: it is then sent again, for that refusal only, at most 3 times.
+    """
+    for _ in range(3):
+        refused = node.refused.get(OLDER, 0)
+        stamp = feed.now()
+        manifold_sample(feed, stamp, 0.0028, plate_deg)
+        assert ros.spin_until(
+            lambda: any(c[0] == stamp for c in cmds) or node.refused.get(OLDER, 0) > refused
+        )
+        answer = [c for c in cmds if c[0] == stamp]
+        if answer:
+            return answer[0][1]["plate_rad"] / DEG
+    raise AssertionError("3 samples in a row older than the watchdog's commands")
+
+
 def test_actuator_lifecycle_trip_and_rearm(ros):
     """Managed actuator: active enables bumpless on the first valid sample (from the measured
     plate); inactive walks the plate to the safe angle; re-activated, it starts from its last
@@ -372,25 +396,8 @@ def test_actuator_holds_on_a_short_silence_and_trips_on_a_long_one(ros):
     cmds = feed.collect("throttle/command")
     states = feed.collect("manifold_surface/state")
 
-    older = "sample: older than the last command"
-
     def sample(plate_deg=37.0):
-        # The answer to this sample (not a safe command the watchdog sent meanwhile).  While the
-        # inputs are stale the watchdog sends the safe command every period, stamped with the
-        # node's clock, and a sample stamped before one of those is refused as older than the
-        # last command (commands go out in stamp order, by design).  On a busy machine the
-        # sample can lose that race: it is then sent again, for that refusal only, at most 3 x.
-        for _ in range(3):
-            refused = node.refused.get(older, 0)
-            stamp = feed.now()
-            manifold_sample(feed, stamp, 0.0028, plate_deg)
-            assert ros.spin_until(
-                lambda: any(c[0] == stamp for c in cmds) or node.refused.get(older, 0) > refused
-            )
-            answer = [c for c in cmds if c[0] == stamp]
-            if answer:
-                return answer[0][1]["plate_rad"] / DEG
-        raise AssertionError("3 samples in a row older than the watchdog's commands")
+        return answered_sample(ros, feed, node, cmds, plate_deg)
 
     node.trigger_configure()
     node.trigger_activate()
@@ -423,9 +430,7 @@ def test_a_sample_older_than_a_safe_command_is_refused(ros):
     node.trigger_configure()
     node.trigger_activate()
     for _ in range(3):
-        stamp = feed.now()
-        manifold_sample(feed, stamp, 0.0028)
-        assert ros.spin_until(lambda: any(c[0] == stamp for c in cmds))
+        answered_sample(ros, feed, node, cmds)
     held_from = feed.now()
     ros.spin_until(lambda: False, 0.1)
     assert node.core.supervisor.state == "held"
@@ -438,11 +443,8 @@ def test_a_sample_older_than_a_safe_command_is_refused(ros):
     manifold_sample(feed, stalled, 0.0028)
     ros.spin_until(lambda: False, 0.05)
     assert not any(c[0] == stalled for c in cmds)
-    assert node.refused.get("sample: older than the last command") == 1
-    fresh = feed.now()
-    manifold_sample(feed, fresh, 0.0028)
-    assert ros.spin_until(lambda: any(c[0] == fresh for c in cmds))
-    answer = next(c for c in cmds if c[0] == fresh)[1]["plate_rad"] / DEG
+    assert node.refused.get(OLDER) == 1
+    answer = answered_sample(ros, feed, node, cmds)
     assert answer == pytest.approx(0.926 + 10.8, abs=1e-9) and node.core.supervisor.enabled
     stamps = [c[0] for c in cmds]
     assert stamps == sorted(stamps)
