@@ -253,6 +253,41 @@ def test_a_frozen_recorder_slows_lockstep_and_loses_nothing(tmp_path, waited):
       analysis says so: fewer samples recorded than the plant's own count (417).
     """
     samples = int(round(5.0 / 0.012))  # 417
+    for attempt in range(2):
+        folder = tmp_path / f"attempt{attempt}"
+        result, data, log, verdict = _run_with_a_frozen_recorder(folder, waited)
+        plant = diagnostics_summary(data)["engine_plant"]
+        blocked_in_dds = (
+            int(plant.get("recorder_waits", 0)) == 0 and float(plant["latency_max_ms"]) >= 900.0
+        )
+        if not (waited and blocked_in_dds):
+            break
+        # The SIGSTOP caught the recorder inside Fast DDS's shared-memory transport: the
+        # plant's next write to it then blocks (about 1 s, Fast DDS's own wait) and no sample
+        # comes through the chain meanwhile (one sample's latency of about the freeze), so the
+        # pacing was never reached.  Seen once in CI; the freeze is repeated once.
+    assert result.samples == samples, log[-300:]
+    if waited:
+        every = np.arange(samples, dtype=np.int64) * 12_000_000
+        for topic in ("engine/speed", "engine/ground_truth", "throttle/command", "/clock"):
+            missing = np.setdiff1d(every, data[topic].stamp_ns) // 12_000_000
+            assert missing.size == 0, (topic, "samples not recorded", missing)
+        assert verdict["ok"], verdict["reasons"]
+        assert int(plant["recorder_waits"]) >= 1, "the plant never waited: nothing was tested"
+        assert "no longer waiting" not in log
+    else:
+        assert "no longer waiting" in log
+        recorded = len(data["engine/ground_truth"])
+        assert recorded < samples
+        assert f"{recorded} of {samples} samples recorded" in verdict["reasons"]
+        # (the bag alone may not know the tail was lost: if the plant exits before the
+        # recorder thaws, the writers' history goes with it; the runner's count tells)
+
+
+def _run_with_a_frozen_recorder(folder, waited):
+    """A 5 s lock-step run whose recorder is frozen (SIGSTOP) 0.3 s after the first sample,
+    for 1 s (``waited``) or until the plant has exited: (result, bag data, plant log,
+    the analysis' outcome)."""
     thawed = threading.Event()
 
     def freeze(runner):
@@ -269,9 +304,10 @@ def test_a_frozen_recorder_slows_lockstep_and_loses_nothing(tmp_path, waited):
 
         threading.Thread(target=thaw, daemon=True).start()
 
+    folder.mkdir(parents=True)
     runner = GraphRunner(
         SCENARIO,
-        out=tmp_path,
+        out=folder,
         extra_params={"engine_plant": {"duration_s": 5.0}},
         domain=new_domain(),
     )
@@ -279,27 +315,10 @@ def test_a_frozen_recorder_slows_lockstep_and_loses_nothing(tmp_path, waited):
     assert thawed.wait(60)
     assert result.ok, result.failures
     data = read_bag(result.bag)
-    log = result.plant_log.read_text()
-    assert result.samples == samples, log[-300:]
     verdict = analyse_run(
         result.folder, load_scenario(SCENARIO), figure=False, published=result.samples
     )["outcome"]
-    if waited:
-        every = np.arange(samples, dtype=np.int64) * 12_000_000
-        for topic in ("engine/speed", "engine/ground_truth", "throttle/command", "/clock"):
-            missing = np.setdiff1d(every, data[topic].stamp_ns) // 12_000_000
-            assert missing.size == 0, (topic, "samples not recorded", missing)
-        assert verdict["ok"], verdict["reasons"]
-        plant = diagnostics_summary(data)["engine_plant"]
-        assert int(plant["recorder_waits"]) >= 1, "the plant never waited: nothing was tested"
-        assert "no longer waiting" not in log
-    else:
-        assert "no longer waiting" in log
-        recorded = len(data["engine/ground_truth"])
-        assert recorded < samples
-        assert f"{recorded} of {samples} samples recorded" in verdict["reasons"]
-        # (the bag alone may not know the tail was lost: if the plant exits before the
-        # recorder thaws, the writers' history goes with it; the runner's count tells)
+    return result, data, result.plant_log.read_text(), verdict
 
 
 def test_the_sample_loop_is_timed_from_the_plant_log():
