@@ -80,8 +80,14 @@ def _write(bag, k, receive=None):
 
 
 def test_reference_bag_reads_as_the_offline_run():
-    """The committed reference bag (2 s of Fig. 11 on the test stand, graph) is the offline run,
-    exactly."""
+    """The committed reference bag (2 s of Fig. 11 on the test stand, graph) is the offline run:
+    the engine's truth and the throttle commands exactly, the speed surface's state to within
+    4 units in the last place.  numpy's float64 sin and cos take another code path on a CPU
+    with AVX-512 (X86_V4) than on one without: on a CPU other than the recording one the
+    reference sine can differ by 1-2 ulp (seen), and the state fields copied from it; the
+    stepper's quantised
+    commands absorb it, so nothing downstream moves.  Graph and offline run on one machine are
+    compared bit for bit in ``test_graph.py``."""
     data = read_bag(REFERENCE / "bag")
     run = aligned(data)
     assert run.t.size == 167
@@ -89,7 +95,10 @@ def test_reference_bag_reads_as_the_offline_run():
     offline = simulate(load_scenario("fig11_experiment_3hz", overrides=REF_OVERRIDES))
     for topic in ("engine/ground_truth", "speed_surface/state", "throttle/command"):
         for name, values in offline[topic].items():
-            np.testing.assert_array_equal(run[topic][name], values, err_msg=f"{topic} {name}")
+            if topic == "speed_surface/state":
+                np.testing.assert_array_max_ulp(run[topic][name], values, maxulp=4)
+            else:
+                np.testing.assert_array_equal(run[topic][name], values, err_msg=f"{topic} {name}")
 
 
 @pytest.mark.parametrize("storage", ["mcap", "sqlite3"])
