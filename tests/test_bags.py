@@ -85,8 +85,8 @@ def test_reference_bag_reads_as_the_offline_run():
     4 units in the last place.  numpy's float64 sin and cos take another code path on a CPU
     with AVX-512 (X86_V4) than on one without: on a CPU other than the recording one the
     reference sine can differ by 1-2 ulp (seen), and the state fields copied from it; the
-    stepper's quantised commands absorb it, so nothing downstream moves.  Graph and offline run on one machine are
-    compared bit for bit in ``test_graph.py``."""
+    stepper's quantised commands absorb it, so nothing downstream moves.  Graph and offline
+    run on one machine are compared bit for bit in ``test_graph.py``."""
     data = read_bag(REFERENCE / "bag")
     run = aligned(data)
     assert run.t.size == 167
