@@ -3,14 +3,16 @@
 ``python -m throttle_bringup.attacks [--fast] [--cases NAME ...] [--json F] [--markdown F]``
 
 Every graph case runs the graph in real time (the Fig. 9 scenario, 1 Hz about
-3000 rpm, 5 s) with an attacker node on the same domain that, 1 s into the
-run, sends what an attacker would: a command stamped an hour ahead, a second
+3000 rpm, 5 s; 10 s for the stopped subscriber) with an attacker node on the
+same domain that, 1 s into the run, sends what an attacker would: a command
+stamped an hour ahead, a second
 publisher on ``throttle/command`` (wide open, or creeping up one stepper move
 a sample so the driver's own checks pass it), a second ``speed_reference``
 publisher, a planner stepping to 8000 rpm, estimates stamped ahead or out of
 bounds, a sensor sample stamped ahead, a flood of future-stamped states,
-malformed and oversized messages, hostile parameter requests, a storm of valid
-ones.  Then it leaves (its publishers destroyed).  Outside the graph: signals
+malformed and oversized messages, a second process that subscribes to the
+sample topics and stops, hostile parameter requests, a storm of valid ones.
+Then it leaves (its publishers destroyed).  Outside the graph: signals
 to the runner and bad configuration for a node started by hand.  Each row
 gives what was expected, what was observed and pass/FAIL.  The checks every
 graph case makes, beside its own:
@@ -35,6 +37,7 @@ from __future__ import annotations
 
 import math
 import os
+import select
 import signal
 import subprocess
 import sys
@@ -106,6 +109,7 @@ class Attacker:
         self.sent: dict = {}
         self.answered: dict = {}
         self.active = True
+        self.domain = domain
 
     def now(self) -> int:
         """The system clock, as the graph's real-time stamps are [ns]."""
@@ -350,6 +354,109 @@ def act_parameter_storm(att):
 
 
 # ---------------------------------------------------------------- the checks
+#: The sample topics a stopped subscriber listens to (the graph's QoS: reliable).
+LISTENED = ("engine/speed", "sensor_filters/state", "speed_surface/state", "throttle/command")
+#: How long the stopped subscriber stays stopped, and how long after matching it stops [s].
+STOPPED_S, STOP_AFTER_S = 2.0, 0.5
+LISTENER = "from throttle_bringup.attacks import listener_main; listener_main()"
+#: The listener's longest life, and how long the attack waits for it to match [s].
+LISTENER_LIFE_S, LISTENER_MATCH_S = 60.0, 8.0
+
+
+def listener_main(argv=None):
+    """A process that subscribes to :data:`LISTENED` with the graph's QoS and takes messages
+    until terminated (the stopped-subscriber attack's; ``ROS_DOMAIN_ID`` from the caller)."""
+    rclpy.init(args=argv)
+    node = rclpy.create_node("listener", namespace=DEFAULT_NAMESPACE)
+    subs = []
+    for topic in LISTENED:
+        codec = itf.codec(topic)
+        subs.append(
+            node.create_subscription(codec.msg_class, topic, lambda _m: None, itf.topic_qos(topic))
+        )
+    parent, end = os.getppid(), time.monotonic() + LISTENER_LIFE_S
+    matched = False
+    try:
+        # ends with its parent, and after LISTENER_LIFE_S whatever happens
+        while os.getppid() == parent and time.monotonic() < end:
+            rclpy.spin_once(node, timeout_sec=0.01)
+            # matched to the graph's writer on every topic (the writers then send to it)
+            if not matched and all(sub.get_publisher_count() >= 1 for sub in subs):
+                matched = True
+                print("matched", flush=True)
+    except Exception:  # noqa: BLE001 - terminated: nothing to hand back
+        pass
+
+
+def act_stopped_subscriber(att):
+    """A second process subscribes to the sample topics, then stops (SIGSTOP) for 2 s, 0.5 s
+    after it has matched the graph's writer on each, and is ended after it continues."""
+    began = time.monotonic()
+    env = {**os.environ, "ROS_DOMAIN_ID": str(att.domain)}
+    proc = subprocess.Popen(
+        [sys.executable, "-c", LISTENER],
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.DEVNULL,
+        text=True,
+    )
+    try:
+        ready, _, _ = select.select([proc.stdout], [], [], LISTENER_MATCH_S)
+        if not ready or proc.stdout.readline().strip() != "matched":
+            return  # the check says nothing was stopped
+        att.answered["listener_matched_s"] = time.monotonic() - began
+        time.sleep(STOP_AFTER_S)
+        os.kill(proc.pid, signal.SIGSTOP)
+        att.answered["listener_stopped_s"] = time.monotonic() - began
+        time.sleep(STOPPED_S)
+    finally:
+        os.kill(proc.pid, signal.SIGCONT)
+        proc.terminate()
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+
+
+def check_stopped_subscriber(ev):
+    """A stopped subscriber can hold the graph's writes (Fast DDS's shared-memory transport,
+    up to 1 s a write): the run tracked with no command later than a period, or held the plate
+    at the safe angle on the stale input and resumed, or went safe for the silence (the
+    actuator's watchdog, the driver's command timeout); never safe for another reason."""
+    stopped = ev["answered"].get("listener_stopped_s")
+    if stopped is None:
+        return False, "the listener never matched the graph's writers: nothing was stopped"
+    late = ev["late"]
+    when = (
+        f"matched {ev['answered']['listener_matched_s']:.2f} s, stopped {stopped:.2f} s "
+        f"after the attack began; "
+    )
+    held = any(m.startswith("held") for m in ev["history"].get("manifold_surface", ()))
+    if ev["tripped"] or ev["limp_home"]:
+        # a latched limp-home (a second publisher) stays until re-activation and so is in the
+        # plant's diagnostics; one shorter than their 1 s period is the command timeout
+        limp = [m for m in ev["history"].get("engine_plant", ()) if m.startswith("limp-home")]
+        reasons = ([ev["trip_reason"]] if ev["tripped"] else []) + limp
+        ok = all("stale input" in r or "no valid throttle command" in r for r in reasons)
+        window = ev["limp_window"]
+        what = ("actuator tripped" if ev["tripped"] else "") + (
+            f" + driver limp-home {window[1] * 1e3:.0f} ms from {window[0]:.2f} s"
+            if ev["limp_home"] and window
+            else ""
+        )
+        since = (
+            f" from {ev['disabled_s']:.2f} s after the attack began"
+            if ev["tripped"] and ev["disabled_s"] is not None
+            else ""
+        )
+        return ok, f"{when}{what.strip(' +')}{since} ({'; '.join(reasons)[:90]}), {late} late"
+    if held:
+        return True, f"{when}held the plate at the safe angle and resumed, {late} late"
+    ok = late <= ev["late_allowed"]
+    return ok, f"{when}tracked throughout, {late} command(s) later than a period"
+
+
 def _refused(diag, node, *words):
     """Messages ``node`` refused whose diagnostic key names every one of ``words``."""
     return sum(
@@ -470,6 +577,7 @@ class Case:
     roles: tuple | None = None  # the run's optional roles
     planner: bool = False  # the attacker is the graph's planner
     fast: bool = False  # in the test suite's form
+    seconds: float = 5.0  # the run's length
 
 
 def _sensor_case(
@@ -574,6 +682,15 @@ CASES = [
         "100k-element engine/speed: dropped before any work (the recorder too); the actuator trips",
         act_oversized,
         "oversized",
+    ),
+    Case(
+        "stopped_subscriber",
+        "a second process subscribes to the sample topics and stops for 2 s: the graph tracks, "
+        "or a stalled write ends at the safe plate (watchdog, command timeout), never opens",
+        act_stopped_subscriber,
+        check_stopped_subscriber,
+        trips=True,  # may: it is checked to be for the silence
+        seconds=10.0,  # a new process matches the graph 0.6-1.7 s after it starts (idle)
     ),
     Case(
         "hostile_parameters",
@@ -953,6 +1070,7 @@ def run_campaign(
                     lambda case=case: run_case(
                         case,
                         fresh_folder(base / case.name),
+                        seconds=case.seconds,
                         late_allowed=2 if fast else 0,
                         realtime=realtime,
                     ),
