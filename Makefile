@@ -11,7 +11,7 @@ WITH_ENV := . $(VENV)/bin/activate && . install/setup.sh &&
 SOURCES := $(shell find src -name '*.py' -o -name 'package.xml' -o -name 'setup.cfg' 2>/dev/null) \
            $(shell find config -type f 2>/dev/null)
 
-.PHONY: run test simulate figures faults attacks benchmark timing timing-long robustness calibrate montecarlo readme lint defaults clean
+.PHONY: run test simulate figures faults attacks benchmark timing timing-long join-stall robustness calibrate montecarlo readme lint defaults clean
 
 $(VENV)/.installed: requirements.txt requirements-dev.txt
 	$(PYTHON) -m venv $(VENV)
@@ -70,6 +70,10 @@ timing: install/.built
 timing-long: install/.built
 	$(WITH_ENV) python benchmarks/graph_timing.py --seconds 600 --groupings control --realtime off \
 	    --load idle --no-lockstep --out results/timing_10min
+
+## Processes joining the domain of a real-time run, beside two busy loops (results/join_stall).
+join-stall: install/.built
+	$(WITH_ENV) python benchmarks/join_stall.py
 
 ## The robustness map: model error x frequency x controller on the test stand (results/robustness).
 robustness: install/.built
