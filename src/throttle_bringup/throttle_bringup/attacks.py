@@ -155,8 +155,8 @@ class Attacker:
         if self.active:
             self.publisher(topic).publish(msg)
 
-    def set_parameters(self, node, key, params):
-        """A SetParameters request of raw Parameters; the reply lands in ``replies[key]``."""
+    def client(self, node):
+        """The SetParameters client of ``node`` (created once, ready when returned)."""
         client = self.clients.get(node)
         if client is None:
             client = self.clients[node] = self.node.create_client(
@@ -165,6 +165,11 @@ class Attacker:
             deadline = time.monotonic() + 5.0
             while not client.service_is_ready() and time.monotonic() < deadline:
                 time.sleep(0.01)
+        return client
+
+    def set_parameters(self, node, key, params):
+        """A SetParameters request of raw Parameters; the reply lands in ``replies[key]``."""
+        client = self.client(node)
         future = client.call_async(SetParameters.Request(parameters=params))
         self.sent.setdefault(key, time.monotonic())
 
@@ -578,6 +583,10 @@ class Case:
     planner: bool = False  # the attacker is the graph's planner
     fast: bool = False  # in the test suite's form
     seconds: float = 5.0  # the run's length
+    # SetParameters clients made before the first sample: endpoints a process creates while
+    # the real-time graph runs can stall it (README, Timing: make join-stall); a parameter
+    # attack is about its requests, so its clients exist from the start
+    clients: tuple = ()
 
 
 def _sensor_case(
@@ -699,18 +708,21 @@ CASES = [
         act_hostile_parameters,
         check_parameters,
         fast=True,
+        clients=("manifold_surface", "speed_surface"),
     ),
     Case(
         "huge_parameter_array",
         "10^6 doubles (8 MB) in one request: answered with a failure, no node dies, no trip",
         act_huge_parameter_array,
         lambda ev: check_parameters(ev, ("huge",)),
+        clients=("speed_surface",),
     ),
     Case(
         "parameter_storm",
         "1000 valid sets in 0.25 s: rate-limited, no late command, no trip",
         act_parameter_storm,
         check_storm,
+        clients=("speed_surface",),
     ),
 ]
 
@@ -879,6 +891,8 @@ def run_case(
             break
         time.sleep(0.02)
     att = holder["att"] = Attacker(domain, runner.plan.names)
+    for node in case.clients:
+        att.client(node)
     if case.planner:
         # the attacker is the graph's planner: 3000 rpm, then 8000 rpm 1 s into the run,
         # answering each engine sample with its stamp as the reference node would
