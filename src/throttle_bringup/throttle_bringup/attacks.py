@@ -5,17 +5,16 @@
 Every graph case runs the graph in real time (the Fig. 9 scenario, 1 Hz about
 3000 rpm, 5 s; 10 s for the stopped subscriber) with an attacker node on the
 same domain that, 1 s into the run, sends what an attacker would: a command
-stamped an hour ahead, a second
-publisher on ``throttle/command`` (wide open, or creeping up one stepper move
-a sample so the driver's own checks pass it), a second ``speed_reference``
-publisher, a planner stepping to 8000 rpm, estimates stamped ahead or out of
-bounds, a sensor sample stamped ahead, a flood of future-stamped states,
-malformed and oversized messages, a second process that subscribes to the
-sample topics and stops, hostile parameter requests, a storm of valid ones.
-Then it leaves (its publishers destroyed).  Outside the graph: signals
-to the runner and bad configuration for a node started by hand.  Each row
-gives what was expected, what was observed and pass/FAIL.  The checks every
-graph case makes, beside its own:
+stamped an hour ahead, a second publisher on ``throttle/command`` (wide open,
+or creeping up one stepper move a sample so the driver's own checks pass it),
+a second ``speed_reference`` publisher, a planner stepping to 8000 rpm,
+estimates stamped ahead or out of bounds, a sensor sample stamped ahead, a
+flood of future-stamped states, malformed and oversized messages, a second
+process that subscribes to the sample topics and stops, hostile parameter
+requests, a storm of valid ones.  Then it leaves (its publishers destroyed).
+Outside the graph: signals to the runner and bad configuration for a node
+started by hand.  Each row gives what was expected, what was observed and
+pass/FAIL.  The checks every graph case makes, beside its own:
 
 * no process died from a message or a request;
 * the plate was never commanded more open than the controller asked: the
@@ -358,7 +357,6 @@ def act_parameter_storm(att):
     time.sleep(2.0)  # the replies
 
 
-# ---------------------------------------------------------------- the checks
 #: The sample topics a stopped subscriber listens to (the graph's QoS: reliable).
 LISTENED = ("engine/speed", "sensor_filters/state", "speed_surface/state", "throttle/command")
 #: How long the stopped subscriber stays stopped, and how long after matching it stops [s].
@@ -415,8 +413,9 @@ def act_stopped_subscriber(att):
         att.answered["listener_stopped_s"] = time.monotonic() - began
         time.sleep(STOPPED_S)
     finally:
-        os.kill(proc.pid, signal.SIGCONT)
-        proc.terminate()
+        if proc.poll() is None:
+            os.kill(proc.pid, signal.SIGCONT)
+            proc.terminate()
         try:
             proc.wait(timeout=10)
         except subprocess.TimeoutExpired:
@@ -424,6 +423,7 @@ def act_stopped_subscriber(att):
             proc.wait()
 
 
+# ---------------------------------------------------------------- the checks
 def check_stopped_subscriber(ev):
     """A stopped subscriber can hold the graph's writes (Fast DDS's shared-memory transport,
     up to 1 s a write): the run tracked with no command later than a period, or held the plate
