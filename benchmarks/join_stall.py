@@ -16,10 +16,9 @@ new Python process starts and lives 1.5 s; by kind it
 ``busy``: two busy-looping processes beside it.  Transports: ``shm``, Fast
 DDS's default (shared memory between processes of one host, UDP besides);
 ``udp``, ``FASTDDS_BUILTIN_TRANSPORTS=UDPv4`` for the graph and the process
-started.  From each run's bag: every
-gap between two of the plant's samples longer than 25 ms, and the actuator's
-trips.  A benchmark, not a test: it prints and writes ``join_stall.json`` and
-``join_stall.md``.
+started.  From each run's bag: every gap between two of the plant's samples
+longer than 25 ms, and the actuator's holds and trips.  A benchmark, not a
+test: it prints and writes ``join_stall.json`` and ``join_stall.md``.
 """
 
 import argparse
@@ -111,7 +110,7 @@ def one_run(kind: str, transport: str, realtime: bool, folder: Path) -> dict:
 
 
 def markdown(results) -> str:
-    """The table of the README: one row per kind."""
+    """The table of the README: one row per (kind, transport)."""
     heads = [
         "process started",
         "transport",

@@ -445,17 +445,13 @@ def check_stopped_subscriber(ev):
         reasons = ([ev["trip_reason"]] if ev["tripped"] else []) + limp
         ok = all("stale input" in r or "no valid throttle command" in r for r in reasons)
         window = ev["limp_window"]
-        what = ("actuator tripped" if ev["tripped"] else "") + (
-            f" + driver limp-home {window[1] * 1e3:.0f} ms from {window[0]:.2f} s"
-            if ev["limp_home"] and window
-            else ""
-        )
+        what = _went_safe(ev, f" {window[1] * 1e3:.0f} ms from {window[0]:.2f} s" if window else "")
         since = (
             f" from {ev['disabled_s']:.2f} s after the attack began"
             if ev["tripped"] and ev["disabled_s"] is not None
             else ""
         )
-        return ok, f"{when}{what.strip(' +')}{since} ({'; '.join(reasons)[:90]}), {late} late"
+        return ok, f"{when}{what}{since} ({'; '.join(reasons)[:90]}), {late} late"
     if held:
         return True, f"{when}held the plate at the safe angle and resumed, {late} late"
     ok = late <= ev["late_allowed"]
@@ -475,13 +471,19 @@ def _said(ev, node, words) -> bool:
     return any(words in m for m in ev["history"].get(node, ()))
 
 
+def _went_safe(ev, limp_detail: str = "") -> str:
+    """How the run went safe: "actuator tripped", "driver limp-home" (and ``limp_detail``),
+    both joined by " + ", or "" when neither."""
+    parts = (["actuator tripped"] if ev["tripped"] else []) + (
+        [f"driver limp-home{limp_detail}"] if ev["limp_home"] else []
+    )
+    return " + ".join(parts)
+
+
 def check_trip(ev):
     """The actuator went safe (tripped, or the driver latched limp-home)."""
     ok = ev["tripped"] or ev["limp_home"]
-    what = ("actuator tripped" if ev["tripped"] else "") + (
-        " + driver limp-home" if ev["limp_home"] else ""
-    )
-    return ok, (what.strip(" +") or "NO trip") + (
+    return ok, (_went_safe(ev) or "NO trip") + (
         f" ({ev['trip_reason'][:70]})" if ev["tripped"] else ""
     )
 
