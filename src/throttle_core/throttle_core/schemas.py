@@ -192,9 +192,17 @@ RT_LOCK = Param(
     "(mlockall) so no page fault stalls the sample path",
     read_only=True,
 )
+RT_SHM = Param(
+    "realtime.shared_memory",
+    False,
+    "With a priority set: keep Fast DDS's shared-memory transport; false: UDPv4 only, since a "
+    "process joining over shared memory can stall SCHED_FIFO processes about 330 ms (README, "
+    "Timing). An environment that already chooses Fast DDS's transports is left as it is",
+    read_only=True,
+)
 
 STEPPER = (STEP_DEG, RATE_DEG, MIN_DEG, MAX_DEG, SAFE_DEG)
-REALTIME = (RT_PRIORITY, RT_CPUS, RT_LOCK)
+REALTIME = (RT_PRIORITY, RT_CPUS, RT_LOCK, RT_SHM)
 TIMING = (SAMPLE_PERIOD, WATCHDOG, RECOVER, FUTURE) + REALTIME
 
 

@@ -95,7 +95,8 @@ def die_with_parent():
 
 
 def realtime_settings(classes, files) -> tuple:
-    """(priority, cpus, lock_memory) of the process: its highest-priority node's, from the files.
+    """(priority, cpus, lock_memory, shared_memory) of the process: its highest-priority node's,
+    from the files.
 
     Read before rclpy starts (a node's parameters exist only once it does);
     invalid files are left to the nodes' own start-up check.
@@ -104,12 +105,13 @@ def realtime_settings(classes, files) -> tuple:
         raw = read_param_files(*files)
         values = [node_values(raw, cls.NODE) for cls in classes]
     except (ParameterError, OSError):
-        return (0, "", True)
+        return (0, "", True, False)
     best = max(values, key=lambda v: v.get("realtime.priority", 0))
     return (
         best.get("realtime.priority", 0),
         best.get("realtime.cpus", ""),
         best.get("realtime.lock_memory", True),
+        best.get("realtime.shared_memory", False),
     )
 
 

@@ -8,7 +8,12 @@ priority (the control chain above the recorder), is pinned to
 fault stalls a sample, and freezes the garbage collector after start-up:
 everything allocated so far moves to a generation that is never scanned, and
 the cyclic collector runs only when the loop is idle
-(:func:`collect_when_idle`), never in the middle of a sample.
+(:class:`IdleCollector`), never in the middle of a sample.  And it talks
+DDS without shared memory (:func:`choose_transport`) unless
+``realtime.shared_memory`` keeps it: a process of the default scheduler
+joining the domain over Fast DDS's shared-memory transport has been measured
+to stall SCHED_FIFO processes about 330 ms (``benchmarks/join_stall.py``),
+long enough to trip the actuator's watchdog.
 
 Every step reports what it did or why it could not (not root, no RT budget,
 fewer CPUs than asked): :func:`apply` returns the lines, the nodes log them and
@@ -37,7 +42,56 @@ def _cpus(text: str) -> set[int]:
     return {int(c) for c in text.split(",") if c.strip()}
 
 
-def apply(priority: int, cpus: str = "", lock_memory: bool = True) -> dict:
+#: Environment variables with which a user already chooses Fast DDS's transports or peers.
+TRANSPORT_CHOSEN_BY = (
+    "FASTDDS_BUILTIN_TRANSPORTS",
+    "FASTRTPS_DEFAULT_PROFILES_FILE",
+    "FASTDDS_DEFAULT_PROFILES_FILE",
+    "ROS_STATIC_PEERS",
+)
+#: The participant profile of a real-time process on a LOCALHOST domain (config/dds/).
+LOOPBACK_PROFILE = "dds/loopback_udp.xml"
+
+
+def choose_transport(shared_memory: bool) -> str:
+    """Before rclpy starts: take Fast DDS's shared-memory transport away, unless asked not to.
+
+    ``ROS_AUTOMATIC_DISCOVERY_RANGE`` unset or SUBNET: ``FASTDDS_BUILTIN_TRANSPORTS=UDPv4``.
+    LOCALHOST: rmw_fastrtps then sets the transports itself (shared memory and loopback UDP)
+    and ignores that variable, so the range becomes SYSTEM_DEFAULT with the loopback-only UDP
+    profile :data:`LOOPBACK_PROFILE` (still nothing off the host).  Anything the environment
+    already chose (a profile, static peers, another range, another RMW) is left as it is.
+    """
+    rmw = os.environ.get("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
+    if rmw != "rmw_fastrtps_cpp":
+        return f"left to {rmw} (not Fast DDS)"
+    if shared_memory:
+        return "Fast DDS's default, with shared memory (realtime.shared_memory true)"
+    chosen = [name for name in TRANSPORT_CHOSEN_BY if os.environ.get(name)]
+    if chosen:
+        return "left as the environment chooses it (" + ", ".join(chosen) + ")"
+    reach = os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE", "")
+    if reach in ("", "SUBNET"):
+        os.environ["FASTDDS_BUILTIN_TRANSPORTS"] = "UDPv4"
+        return "UDPv4 only, no shared memory (FASTDDS_BUILTIN_TRANSPORTS=UDPv4)"
+    if reach == "LOCALHOST":
+        from throttle_core.config import config_dir
+
+        profile = config_dir() / LOOPBACK_PROFILE
+        if not profile.is_file():
+            return f"Fast DDS's default, with shared memory: {profile} is missing"
+        os.environ["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(profile)
+        os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "SYSTEM_DEFAULT"
+        return (
+            f"UDPv4 on the loopback only, no shared memory ({profile.name}; discovery range "
+            "SYSTEM_DEFAULT in place of LOCALHOST, which brings shared memory back)"
+        )
+    return f"left as ROS_AUTOMATIC_DISCOVERY_RANGE={reach} has it"
+
+
+def apply(
+    priority: int, cpus: str = "", lock_memory: bool = True, shared_memory: bool = False
+) -> dict:
     """Apply the settings to this process; return ``{setting: what happened}``."""
     report: dict = {}
     if priority <= 0:
@@ -69,6 +123,7 @@ def apply(priority: int, cpus: str = "", lock_memory: bool = True) -> dict:
             report["memory"] = "locked (mlockall)"
         else:
             report["memory"] = f"not locked: {os.strerror(ctypes.get_errno())} (RLIMIT_MEMLOCK?)"
+    report["transport"] = choose_transport(shared_memory)
     return report
 
 

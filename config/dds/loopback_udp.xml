@@ -1,0 +1,41 @@
+<?xml version="1.0" encoding="UTF-8" ?>
+<!--
+  Fast DDS participant profile of the graph's real-time processes (realtime option,
+  realtime.shared_memory false): UDPv4 on the loopback interface only, no shared memory.
+
+  Why: a process of the default scheduler that joins the domain over Fast DDS's shared-memory
+  transport has been measured to stall SCHED_FIFO processes about 330 ms (README, Timing;
+  benchmarks/join_stall.py).  With ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, rmw_fastrtps
+  replaces the participant's transports with shared memory and loopback UDP, whatever
+  FASTDDS_BUILTIN_TRANSPORTS or a profile say; so the process switches to SYSTEM_DEFAULT and
+  this profile, which keeps what LOCALHOST means (nothing leaves the host: the loopback is the
+  only interface, discovery goes to 127.0.0.1, no multicast) without the shared memory.
+  Peers started with LOCALHOST or SUBNET discover these participants as usual, over UDP.
+
+  maxInitialPeersRange: discovery announcements go to the ports of the first 32 participants
+  of 127.0.0.1 (Fast DDS's default is 4, too few for a graph and its tools on one host).
+-->
+<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <transport_descriptors>
+    <transport_descriptor>
+      <transport_id>loopback_udp</transport_id>
+      <type>UDPv4</type>
+      <interfaceWhiteList><address>127.0.0.1</address></interfaceWhiteList>
+      <maxInitialPeersRange>32</maxInitialPeersRange>
+    </transport_descriptor>
+  </transport_descriptors>
+  <participant profile_name="throttle_loopback_udp" is_default_profile="true">
+    <rtps>
+      <builtin>
+        <metatrafficUnicastLocatorList>
+          <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
+        </metatrafficUnicastLocatorList>
+        <initialPeersList>
+          <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
+        </initialPeersList>
+      </builtin>
+      <useBuiltinTransports>false</useBuiltinTransports>
+      <userTransports><transport_id>loopback_udp</transport_id></userTransports>
+    </rtps>
+  </participant>
+</profiles>

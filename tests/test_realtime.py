@@ -1,0 +1,122 @@
+"""The realtime option's transport: real-time processes talk DDS without shared memory.
+
+A process of the default scheduler joining the domain over Fast DDS's
+shared-memory transport stalls SCHED_FIFO processes about 330 ms
+(``benchmarks/join_stall.py``), so with the realtime option a process leaves
+shared memory out (``realtime.shared_memory`` false).  How depends on the
+discovery range: rmw_fastrtps builds LOCALHOST's transports itself, with
+shared memory, whatever ``FASTDDS_BUILTIN_TRANSPORTS`` says.
+"""
+
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+from rosutil import new_domain
+from throttle_nodes import realtime
+
+TRANSPORT_VARS = (
+    *realtime.TRANSPORT_CHOSEN_BY,
+    "ROS_AUTOMATIC_DISCOVERY_RANGE",
+    "RMW_IMPLEMENTATION",
+)
+
+
+@pytest.fixture
+def clean_env(monkeypatch):
+    for name in TRANSPORT_VARS:
+        monkeypatch.delenv(name, raising=False)
+    return monkeypatch
+
+
+def test_subnet_range_takes_the_builtin_transports_to_udp(clean_env):
+    assert "UDPv4 only" in realtime.choose_transport(shared_memory=False)
+    assert os.environ["FASTDDS_BUILTIN_TRANSPORTS"] == "UDPv4"
+    assert "ROS_AUTOMATIC_DISCOVERY_RANGE" not in os.environ  # the reach is the user's
+
+
+def test_localhost_range_becomes_the_loopback_profile(clean_env):
+    clean_env.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    assert "loopback only" in realtime.choose_transport(shared_memory=False)
+    profile = os.environ["FASTRTPS_DEFAULT_PROFILES_FILE"]
+    assert profile.endswith(realtime.LOOPBACK_PROFILE) and os.path.isfile(profile)
+    assert os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "SYSTEM_DEFAULT"
+    text = open(profile).read()
+    # still nothing off the host: the loopback is the only interface, and no shared memory
+    assert "<address>127.0.0.1</address>" in text and "SHM" not in text
+
+
+@pytest.mark.parametrize(
+    "env, shared_memory, said",
+    [
+        ({}, True, "with shared memory"),
+        ({"FASTRTPS_DEFAULT_PROFILES_FILE": "/etc/mine.xml"}, False, "FASTRTPS_DEFAULT_PROFILES"),
+        ({"FASTDDS_BUILTIN_TRANSPORTS": "SHM"}, False, "FASTDDS_BUILTIN_TRANSPORTS"),
+        ({"ROS_STATIC_PEERS": "10.0.0.2"}, False, "ROS_STATIC_PEERS"),
+        ({"ROS_AUTOMATIC_DISCOVERY_RANGE": "OFF"}, False, "RANGE=OFF"),
+        ({"RMW_IMPLEMENTATION": "rmw_cyclonedds_cpp"}, False, "rmw_cyclonedds_cpp"),
+    ],
+)
+def test_what_the_environment_chose_is_left_alone(clean_env, env, shared_memory, said):
+    for name, value in env.items():
+        clean_env.setenv(name, value)
+    assert said in realtime.choose_transport(shared_memory)
+    assert {n: os.environ.get(n) for n in TRANSPORT_VARS if os.environ.get(n)} == env
+
+
+_PEER = """
+import json, os, sys, time
+from throttle_nodes import realtime
+told = realtime.choose_transport(sys.argv[1] == "shm") if sys.argv[1] != "tool" else "tool"
+import rclpy
+from std_msgs.msg import UInt32
+rclpy.init()
+node = rclpy.create_node("peer_" + sys.argv[1])
+got = []
+if sys.argv[1] == "tool":
+    node.create_subscription(UInt32, "count", lambda m: got.append(m.data), 10)
+else:
+    pub = node.create_publisher(UInt32, "count", 10)
+end = time.monotonic() + float(sys.argv[2])
+while time.monotonic() < end:
+    if sys.argv[1] != "tool":
+        pub.publish(UInt32(data=len(got)))
+    rclpy.spin_once(node, timeout_sec=0.02)
+segments = sum("/dev/shm/fastrtps" in line for line in open("/proc/self/maps"))
+print(json.dumps({"told": told, "segments": segments, "received": len(got)}))
+"""
+
+
+@pytest.mark.parametrize(
+    "transport, tool_range", [("udp", "LOCALHOST"), ("udp", "SUBNET"), ("shm", "LOCALHOST")]
+)
+def test_a_realtime_process_reaches_a_tool_without_shared_memory(transport, tool_range):
+    """A publisher after ``choose_transport`` on the runner's LOCALHOST range, a subscriber as a
+    user's tool starts (Fast DDS's default transports; LOCALHOST, or SUBNET: the ROS default).
+    With shared memory left out the publisher maps no Fast DDS segment (/dev/shm/fastrtps_*:
+    the transport's ports and buffers) and the tool still hears it; with
+    ``realtime.shared_memory`` true both map segments, which shows the count can see them."""
+    base = {k: v for k, v in os.environ.items() if k not in TRANSPORT_VARS}
+    base["ROS_DOMAIN_ID"] = str(new_domain())
+    tool_env = {**base, "ROS_AUTOMATIC_DISCOVERY_RANGE": tool_range}
+    run = [sys.executable, "-c", _PEER]
+    tool = subprocess.Popen([*run, "tool", "6"], env=tool_env, stdout=subprocess.PIPE, text=True)
+    peer = subprocess.run(
+        [*run, transport, "6"],
+        env={**base, "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"},
+        capture_output=True,
+        text=True,
+    )
+    heard = json.loads(tool.communicate(timeout=30)[0])
+    assert peer.returncode == 0, peer.stderr
+    said = json.loads(peer.stdout)
+    if transport == "udp":
+        assert "loopback only" in said["told"]
+        assert said["segments"] == 0
+    else:
+        assert said["segments"] > 0
+    assert heard["segments"] > 0  # the tool keeps Fast DDS's default
+    assert heard["received"] > 0
