@@ -134,15 +134,21 @@ class Attacker:
                 time.sleep(READER_SETTLE_S)
         return self.pubs[topic]
 
-    def subscribe(self, topic, callback):
-        """``callback(stamp_ns, values)`` for each message on a graph topic while active."""
+    def subscribe(self, topic, callback, matched_within_s: float = 0.0):
+        """``callback(stamp_ns, values)`` for each message on a graph topic while active;
+        ``matched_within_s``: first wait up to that long for the graph's publisher to match."""
         codec = itf.codec(topic)
 
         def on_message(msg):
             if self.active:
                 callback(*codec.decode(msg))
 
-        self.node.create_subscription(codec.msg_class, topic, on_message, itf.topic_qos(topic))
+        sub = self.node.create_subscription(
+            codec.msg_class, topic, on_message, itf.topic_qos(topic)
+        )
+        deadline = time.monotonic() + matched_within_s
+        while sub.get_publisher_count() < 1 and time.monotonic() < deadline:
+            time.sleep(0.01)
 
     def send(self, topic, stamp_ns, values):
         """One message with these values and stamp."""
@@ -809,7 +815,9 @@ def evidence(result, att, case, scenario, times) -> dict:
     enabled = run.signal("manifold_surface/state", "enabled")
     finite = enabled[np.isfinite(enabled)]
     # a sample stamped up to two periods before the attack may be processed after it began
-    armed, why = armed_before(data, times["start"] - 2 * PERIOD_NS)
+    attack_from = times["start"] - 2 * PERIOD_NS
+    armed, why = armed_before(data, attack_from)
+    limp = run.signal("engine/ground_truth", "limp_home")
     recovered_s = None
     if case.recovers is not None and "end" in times:
         topic, name = case.recovers
@@ -832,7 +840,10 @@ def evidence(result, att, case, scenario, times) -> dict:
         "start_s": times["start"] * 1e-9 if "start" in times else None,
         "disabled_s": _disabled_after(run, times.get("start")),
         "limp_window": _limp_home(run, times.get("start")),
-        "limp_home": bool(np.nansum(run.signal("engine/ground_truth", "limp_home")) > 0),
+        # from the attack on (as "armed"): what the graph did before it is not the attack's
+        # doing (the planner case's stand-in planner, slow to answer its first samples beside
+        # busy loops, left the driver 0.13 s without a command at the start)
+        "limp_home": bool(np.nansum(limp[stamps >= attack_from]) > 0),
         "opened_deg": float(math.degrees(np.nanmax(opened))) if opened.size else 0.0,
         "excess_s": longest_run(excess) * SAMPLE_PERIOD_S,
         "late": int(diag.get("engine_plant", {}).get("late", 0)),
@@ -905,8 +916,12 @@ def run_case(
                 "speed_reference", stamp, {"speed_rad_s": rpm_to_rad_s(w), "accel_rad_s2": 0.0}
             )
 
-        att.subscribe("engine/speed", plan)
-        att.publisher("speed_reference", settle=False)  # it answers samples from the first on
+        # it answers samples from the first on: it hears the plant before its publisher exists,
+        # and the plant's start gate waits for that publisher (speed_surface is ready only once
+        # its inputs have publishers); heard later, the graph would start without a reference
+        # and the driver go limp-home until it came (seen beside two busy loops)
+        att.subscribe("engine/speed", plan, matched_within_s=30.0)
+        att.publisher("speed_reference", settle=False)
     att.spin_while(thread.is_alive)
     thread.join()
     lock.close()
