@@ -30,6 +30,8 @@ import subprocess
 import sys
 import time
 
+from throttle_core.config import config_dir
+
 MCL_CURRENT, MCL_FUTURE = 1, 2
 
 
@@ -75,8 +77,6 @@ def choose_transport(shared_memory: bool) -> str:
         os.environ["FASTDDS_BUILTIN_TRANSPORTS"] = "UDPv4"
         return "UDPv4 only, no shared memory (FASTDDS_BUILTIN_TRANSPORTS=UDPv4)"
     if reach == "LOCALHOST":
-        from throttle_core.config import config_dir
-
         profile = config_dir() / LOOPBACK_PROFILE
         if not profile.is_file():
             return f"Fast DDS's default, with shared memory: {profile} is missing"
