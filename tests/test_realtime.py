@@ -1,11 +1,11 @@
 """The realtime option's transport: real-time processes talk DDS without shared memory.
 
-A process of the default scheduler joining the domain over Fast DDS's
-shared-memory transport stalls SCHED_FIFO processes about 330 ms
-(``benchmarks/join_stall.py``), so with the realtime option a process leaves
-shared memory out (``realtime.shared_memory`` false).  How depends on the
-discovery range: rmw_fastrtps builds LOCALHOST's transports itself, with
-shared memory, whatever ``FASTDDS_BUILTIN_TRANSPORTS`` says.
+A process joining the domain over Fast DDS's shared-memory transport stalls
+the graph about 330 ms beside busy processes (``benchmarks/join_stall.py``),
+so with the realtime option a process leaves shared memory out
+(``realtime.shared_memory`` false).  How depends on the discovery range:
+rmw_fastrtps builds LOCALHOST's transports itself, with shared memory,
+whatever ``FASTDDS_BUILTIN_TRANSPORTS`` says.
 """
 
 import json

@@ -196,7 +196,7 @@ RT_SHM = Param(
     "realtime.shared_memory",
     False,
     "With a priority set: keep Fast DDS's shared-memory transport; false: UDPv4 only, since a "
-    "process joining over shared memory can stall SCHED_FIFO processes about 330 ms (README, "
+    "process joining over shared memory can stall the graph about 330 ms (README, "
     "Timing). An environment that already chooses Fast DDS's transports is left as it is",
     read_only=True,
 )

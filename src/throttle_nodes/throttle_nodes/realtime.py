@@ -10,10 +10,10 @@ everything allocated so far moves to a generation that is never scanned, and
 the cyclic collector runs only when the loop is idle
 (:class:`IdleCollector`), never in the middle of a sample.  And it talks
 DDS without shared memory (:func:`choose_transport`) unless
-``realtime.shared_memory`` keeps it: a process of the default scheduler
+``realtime.shared_memory`` keeps it: beside busy processes, a process
 joining the domain over Fast DDS's shared-memory transport has been measured
-to stall SCHED_FIFO processes about 330 ms (``benchmarks/join_stall.py``),
-long enough to trip the actuator's watchdog.
+to stall the graph about 330 ms (``benchmarks/join_stall.py``), long enough
+for the actuator's watchdog to trip when its own process was not held too.
 
 Every step reports what it did or why it could not (not root, no RT budget,
 fewer CPUs than asked): :func:`apply` returns the lines, the nodes log them and
