@@ -2,7 +2,7 @@
 """Stalls of the real-time graph while other processes join its domain.
 
 ``python benchmarks/join_stall.py [--runs 6] [--load busy] [--realtime on]
-[--kinds subscriber,none] [--transports shm,udp] [--joiners subnet]
+[--kinds subscriber,none] [--transports shm,auto] [--joiners subnet]
 [--out results/join_stall]``
 
 Each run is the Fig. 9 scenario (1 Hz about 3000 rpm) through the graph in
@@ -15,11 +15,13 @@ new Python process starts and lives 3 s after joining; by kind it
 * ``none``: only sleeps (the same process start-up, no join: the control).
 
 ``busy``: two busy-looping processes beside it.  Transports of the graph's
-real-time processes: ``shm``, Fast DDS's default as the graph's
+processes: ``shm``, Fast DDS's default as the graph's
 ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` has it (shared memory between
-the processes of the host, loopback UDP besides: ``realtime.shared_memory``
-true); ``udp``, the realtime option's default (loopback UDP only,
-:func:`throttle_nodes.realtime.choose_transport`).  The processes started
+the processes of the host, loopback UDP besides: ``dds.shared_memory`` on);
+``udp``, loopback UDP only (``off``,
+:func:`throttle_nodes.realtime.choose_transport`); ``auto``, the default:
+with the realtime option, UDP for its real-time processes, shared memory for
+the others (the recorder, the lifecycle manager); without it, shared memory.  The processes started
 have Fast DDS's default transports and (``--joiners``) the ROS default
 discovery range, SUBNET, as a shell without ``ROS_AUTOMATIC_DISCOVERY_RANGE``
 has it, or the graph's LOCALHOST; a subscriber prints how many samples it
@@ -51,8 +53,8 @@ SECONDS = 12.0
 JOINS_AT = (1.0, 3.0, 5.0, 7.0, 9.0)
 LIFE_S = 3.0
 GAP_MS = 25.0
-#: transport -> ``realtime.shared_memory`` of the graph's nodes
-TRANSPORTS = {"shm": True, "udp": False}
+#: transport -> ``dds.shared_memory`` of the graph's nodes
+TRANSPORTS = {"shm": "on", "auto": "auto", "udp": "off"}
 _SPIN = (
     "import time, rclpy\n"
     "rclpy.init()\n"
@@ -105,7 +107,7 @@ def one_run(kind: str, transport: str, realtime: bool, folder: Path, joiners: st
         extra_params={"engine_plant": {"duration_s": SECONDS}},
     )
     for name in runner.plan.names:
-        runner.plan.overrides.setdefault(name, {})["realtime.shared_memory"] = TRANSPORTS[transport]
+        runner.plan.overrides.setdefault(name, {})["dds.shared_memory"] = TRANSPORTS[transport]
     try:
         result = runner.run(timeout_s=SECONDS + 120, actions=[(t, start) for t in JOINS_AT])
     finally:
@@ -172,7 +174,7 @@ def main(argv=None) -> int:
     parser.add_argument("--load", choices=("idle", "busy"), default="busy")
     parser.add_argument("--realtime", choices=("off", "on"), default="on")
     parser.add_argument("--kinds", default="subscriber,none")
-    parser.add_argument("--transports", default="shm,udp")
+    parser.add_argument("--transports", default="shm,auto")
     parser.add_argument("--joiners", choices=sorted(JOINERS), default="subnet")
     parser.add_argument("--out", type=Path, default=Path("results") / "join_stall")
     args = parser.parse_args(argv)

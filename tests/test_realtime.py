@@ -3,7 +3,7 @@
 A process joining the domain over Fast DDS's shared-memory transport stalls
 the graph about 330 ms beside busy processes (``benchmarks/join_stall.py``),
 so with the realtime option a process leaves shared memory out
-(``realtime.shared_memory`` false).  How depends on the discovery range:
+(``dds.shared_memory`` auto or off).  How depends on the discovery range:
 rmw_fastrtps builds LOCALHOST's transports itself, with shared memory,
 whatever ``FASTDDS_BUILTIN_TRANSPORTS`` says.
 """
@@ -67,6 +67,16 @@ def test_what_the_environment_chose_is_left_alone(clean_env, env, shared_memory,
     assert {n: os.environ.get(n) for n in TRANSPORT_VARS if os.environ.get(n)} == env
 
 
+@pytest.mark.parametrize("shared_memory, changed", [("auto", False), ("on", False), ("off", True)])
+def test_without_a_priority_only_off_takes_shared_memory_away(clean_env, shared_memory, changed):
+    """``dds.shared_memory`` auto means Fast DDS's default for a process on the default
+    scheduler (priority 0: nothing else of the realtime option is applied either)."""
+    report = realtime.apply(0, shared_memory=shared_memory)
+    assert report["realtime"].startswith("off")
+    assert ("FASTDDS_BUILTIN_TRANSPORTS" in os.environ) is changed
+    assert ("transport" in report) is changed
+
+
 _PEER = """
 import json, os, sys, time
 from throttle_nodes import realtime
@@ -98,7 +108,7 @@ def test_a_realtime_process_reaches_a_tool_without_shared_memory(transport, tool
     user's tool starts (Fast DDS's default transports; LOCALHOST, or SUBNET: the ROS default).
     With shared memory left out the publisher maps no Fast DDS segment (/dev/shm/fastrtps_*:
     the transport's ports and buffers) and the tool still hears it; with
-    ``realtime.shared_memory`` true both map segments, which shows the count can see them."""
+    ``dds.shared_memory`` on both map segments, which shows the count can see them."""
     base = {k: v for k, v in os.environ.items() if k not in TRANSPORT_VARS}
     base["ROS_DOMAIN_ID"] = str(new_domain())
     tool_env = {**base, "ROS_AUTOMATIC_DISCOVERY_RANGE": tool_range}

@@ -1,7 +1,7 @@
 <?xml version="1.0" encoding="UTF-8" ?>
 <!--
   Fast DDS participant profile of the graph's real-time processes (realtime option,
-  realtime.shared_memory false): UDPv4 on the loopback interface only, no shared memory.
+  dds.shared_memory auto or off): UDPv4 on the loopback interface only, no shared memory.
 
   Why: beside busy processes, a process that joins the domain over Fast DDS's shared-memory
   transport has been measured to stall the graph about 330 ms (README, Timing;

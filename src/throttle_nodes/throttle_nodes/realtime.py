@@ -10,7 +10,8 @@ everything allocated so far moves to a generation that is never scanned, and
 the cyclic collector runs only when the loop is idle
 (:class:`IdleCollector`), never in the middle of a sample.  And it talks
 DDS without shared memory (:func:`choose_transport`) unless
-``realtime.shared_memory`` keeps it: beside busy processes, a process
+``dds.shared_memory`` keeps it (``on``; ``off`` takes shared memory away
+without the realtime option too): beside busy processes, a process
 joining the domain over Fast DDS's shared-memory transport has been measured
 to stall the graph about 330 ms (``benchmarks/join_stall.py``), long enough
 for the actuator's watchdog to trip when its own process was not held too.
@@ -68,7 +69,7 @@ def choose_transport(shared_memory: bool) -> str:
     if rmw != "rmw_fastrtps_cpp":
         return f"left to {rmw} (not Fast DDS)"
     if shared_memory:
-        return "Fast DDS's default, with shared memory (realtime.shared_memory true)"
+        return "Fast DDS's default, with shared memory (dds.shared_memory on)"
     chosen = [name for name in TRANSPORT_CHOSEN_BY if os.environ.get(name)]
     if chosen:
         return "left as the environment chooses it (" + ", ".join(chosen) + ")"
@@ -90,12 +91,18 @@ def choose_transport(shared_memory: bool) -> str:
 
 
 def apply(
-    priority: int, cpus: str = "", lock_memory: bool = True, shared_memory: bool = False
+    priority: int, cpus: str = "", lock_memory: bool = True, shared_memory: str = "auto"
 ) -> dict:
-    """Apply the settings to this process; return ``{setting: what happened}``."""
+    """Apply the settings to this process; return ``{setting: what happened}``.
+
+    ``shared_memory`` (``dds.shared_memory``): ``off``, ``on``, or ``auto`` (off with a
+    priority set, Fast DDS's default otherwise)."""
     report: dict = {}
+    udp = shared_memory == "off" or (shared_memory == "auto" and priority > 0)
     if priority <= 0:
         report["realtime"] = "off (realtime.priority 0)"
+        if udp:
+            report["transport"] = choose_transport(False)
         return report
     # called before the process starts any thread: every thread it starts inherits these
     try:
@@ -123,7 +130,7 @@ def apply(
             report["memory"] = "locked (mlockall)"
         else:
             report["memory"] = f"not locked: {os.strerror(ctypes.get_errno())} (RLIMIT_MEMLOCK?)"
-    report["transport"] = choose_transport(shared_memory)
+    report["transport"] = choose_transport(not udp)
     return report
 
 
