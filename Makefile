@@ -74,6 +74,8 @@ timing-long: install/.built
 ## Processes joining the domain of a real-time run, beside two busy loops (results/join_stall).
 join-stall: install/.built
 	$(WITH_ENV) python benchmarks/join_stall.py --runs 12 --kinds subscriber --transports shm,auto
+	$(WITH_ENV) python benchmarks/join_stall.py --runs 8 --kinds subscriber --transports shm,udp \
+	    --realtime off --out results/join_stall_off
 
 ## The robustness map: model error x frequency x controller on the test stand (results/robustness).
 robustness: install/.built

@@ -17,6 +17,7 @@ on stderr.  No number in those blocks is typed by hand.
 | timing | ``make timing`` (``results/timing/timing.md``) |
 | timing-long | ``make timing-long`` (``results/timing_10min/timing.md``) |
 | join-stall | ``make join-stall`` (``results/join_stall/join_stall.md``) |
+| join-stall-off | ``make join-stall`` (``results/join_stall_off/join_stall.md``) |
 | benchmarks | ``make benchmark`` (``results/benchmarks/benchmarks.md``) |
 | wire | ``make benchmark`` (``results/wire/wire.md``, ``benchmarks/wire.py``) |
 | start-stop | ``python tools/start_stop.py --out results/start_stop.txt`` (a ROS install) |
@@ -56,6 +57,7 @@ SOURCES = {
     "timing": (RESULTS / "timing" / "timing.md", str.strip),
     "timing-long": (RESULTS / "timing_10min" / "timing.md", str.strip),
     "join-stall": (RESULTS / "join_stall" / "join_stall.md", str.strip),
+    "join-stall-off": (RESULTS / "join_stall_off" / "join_stall.md", str.strip),
     "benchmarks": (RESULTS / "benchmarks" / "benchmarks.md", _benchmarks),
     "wire": (RESULTS / "wire" / "wire.md", str.strip),
     "start-stop": (RESULTS / "start_stop.txt", _code),
