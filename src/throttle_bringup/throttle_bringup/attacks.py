@@ -89,6 +89,14 @@ PERIOD_NS = ns(SAMPLE_PERIOD_S)
 READER_SETTLE_S = 0.3
 
 
+def _wait_for(done, timeout_s: float):
+    """Poll ``done()`` every 10 ms until it is true or ``timeout_s`` has passed (discovery and
+    matching happen on DDS threads: nothing to spin)."""
+    deadline = time.monotonic() + timeout_s
+    while not done() and time.monotonic() < deadline:
+        time.sleep(0.01)
+
+
 class Attacker:
     """An rclpy node on the run's domain that sends what an attacker would."""
 
@@ -127,9 +135,7 @@ class Attacker:
             # then a moment more: each reader matches this writer on its own, and drops what
             # it is sent before it has (a lone future-stamped sample went unseen so)
             need = len(registry.subscribers(topic, self.names)) if self.names else 1
-            deadline = time.monotonic() + 10.0
-            while pub.get_subscription_count() < need and time.monotonic() < deadline:
-                time.sleep(0.01)
+            _wait_for(lambda: pub.get_subscription_count() >= need, 10.0)
             if settle:
                 time.sleep(READER_SETTLE_S)
         return self.pubs[topic]
@@ -146,9 +152,7 @@ class Attacker:
         sub = self.node.create_subscription(
             codec.msg_class, topic, on_message, itf.topic_qos(topic)
         )
-        deadline = time.monotonic() + matched_within_s
-        while sub.get_publisher_count() < 1 and time.monotonic() < deadline:
-            time.sleep(0.01)
+        _wait_for(lambda: sub.get_publisher_count() >= 1, matched_within_s)
 
     def send(self, topic, stamp_ns, values):
         """One message with these values and stamp."""
@@ -167,9 +171,7 @@ class Attacker:
             client = self.clients[node] = self.node.create_client(
                 SetParameters, f"{node}/set_parameters"
             )
-            deadline = time.monotonic() + 5.0
-            while not client.service_is_ready() and time.monotonic() < deadline:
-                time.sleep(0.01)
+            _wait_for(client.service_is_ready, 5.0)
         return client
 
     def set_parameters(self, node, key, params):

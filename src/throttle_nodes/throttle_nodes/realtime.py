@@ -18,7 +18,8 @@ for the actuator's watchdog to trip when its own process was not held too.
 
 Every step reports what it did or why it could not (not root, no RT budget,
 fewer CPUs than asked): :func:`apply` returns the lines, the nodes log them and
-put them on ``/diagnostics``.  With priority 0 nothing is changed.
+put them on ``/diagnostics``.  With priority 0 nothing is changed, except
+the transport where ``dds.shared_memory`` is ``off``.
 """
 
 from __future__ import annotations
