@@ -15,7 +15,10 @@ from throttle_core.adaptation import CtAdaptation
 from throttle_core.metrics import convergence, decay_rate, tracking_error
 from throttle_core.processors import build_engine, stepper_from
 from throttle_core.simulator import load_scenario, simulate
-from throttle_core.surfaces import ManifoldMassSurface
+from throttle_core import ops
+from throttle_core.maps import EngineMaps
+from throttle_core.ops import Table1D
+from throttle_core.surfaces import ManifoldMassSurface, SpeedSurface
 from throttle_core.teststand import TestStandEngine
 from throttle_core.units import rpm_to_rad_s
 
@@ -234,21 +237,101 @@ def test_1hz_within_20_rpm_on_the_test_stand(robust):
 
 @pytest.mark.parametrize("name", ["fig10_experiment_2hz", "fig11_experiment_3hz"])
 def test_robust_additions_at_2_and_3hz_on_the_test_stand(name):
-    """2 and 3 Hz, +/-100 rpm on the test stand: the robust additions hold the RMS near 10 rpm.
+    """2 and 3 Hz, +/-100 rpm on the test stand: the robust additions hold the RMS under 10 rpm.
 
     The paper's laws leave the inertia error uncorrected: an acceleration
     torque error of (0.38 - 0.35) * A * Omega, 0.03 * 10.5 * 18.8 = 5.9 N m at
     3 Hz, which the loop (lambda1 = 10 1/s behind a 50 ms delay) passes as
     12-14 rpm RMS (measured 11.4-12.0 at 2 Hz, 13.5-14.0 at 3 Hz over 5 seeds);
-    the inertia estimate removes most of it (measured 6.9-8.6 at 2 Hz and
-    9.3-10.2 at 3 Hz).  Neither reaches the 20 rpm peak on every seed (README,
-    known limits).  Asserted: robust RMS median <= 10 rpm and every seed <= 10.5,
-    the paper's RMS at least 1.3 x the robust one on the median.
+    the inertia estimate and the direction-dependent advance remove most of
+    it (measured 5.9-6.8 at 2 Hz and 7.1-7.5 at 3 Hz).  Asserted: robust RMS
+    <= 10 rpm on every seed (the issue's 3 Hz target), the paper's RMS at least
+    1.5 x the robust one on the median.
     """
     paper, _ = _teststand(name, False)
     robust, _ = _teststand(name, True)
-    assert np.median(robust) <= 10.0 and np.all(robust <= 10.5), robust
-    assert np.median(paper) >= 1.3 * np.median(robust), (paper, robust)
+    assert np.all(robust <= 10.0), robust
+    assert np.median(paper) >= 1.5 * np.median(robust), (paper, robust)
+
+
+def test_2hz_within_20_rpm_on_20_seeds_with_the_robust_additions():
+    """Section 6's 20 rpm at 2 Hz +/-100 rpm, against the test stand, with the robust
+    additions: every one of 20 seeds (sensor noise draws) under 20 rpm of peak after the 1 s
+    settling time (measured 13.1-18.7 rpm; the paper's laws 22.8-25.2 over 5 seeds, README)."""
+    _, peak = _teststand("fig10_experiment_2hz", True, seeds=range(1, 21))
+    assert np.all(peak < 20.0), peak
+
+
+def _harmonic_fit(out, frequency, start):
+    """A function giving the amplitudes of a signal's first two harmonics of ``frequency``
+    from ``start`` [s] on."""
+    t = out.t
+    m = t >= start
+    w = 2.0 * np.pi * frequency * t[m]
+    basis = np.array([np.ones_like(w), np.sin(w), np.cos(w), np.sin(2 * w), np.cos(2 * w)]).T
+
+    def fit(signal):
+        c, *_ = np.linalg.lstsq(basis, np.asarray(signal, float)[m], rcond=None)
+        return math.hypot(c[1], c[2]), math.hypot(c[3], c[4])
+
+    return fit
+
+
+def test_direction_dependent_advance_demands_the_larger_torque():
+    """With ``air_path_lead`` L the map is asked for the air mass of the larger of the desired
+    torques at ``t_adv + L/2`` and ``t_adv - L/2``; the published torque (what the engine is to
+    make, the identification's and the adaptation's input) stays the single advance's.
+
+    Preview ``wdot_des(t + s) = 1000*s`` rad/s^2 (a rising acceleration, jerk 1000 rad/s^3), at
+    3000 rpm and S1 = 0: ``t_adv`` = 10 ms + 4*pi/314.16 + 18 ms = 68 ms, so the single advance
+    reads 68 rad/s^2 and the demand the later of the two, 68 + 1000*0.01 = 78 rad/s^2 (L 20 ms):
+    ``T = 0.35*a + 67.7``, 91.5 against 95.0 N m.  A falling acceleration takes the earlier one.
+    """
+    maps = EngineMaps.from_file(cfg.default_maps_file())
+    w = rpm_to_rad_s(3000.0)
+    offsets = [0.0, 0.24]
+    for slope, demand_accel in ((1000.0, 78.0), (-1000.0, -58.0)):
+        preview = Table1D(offsets, [slope * s for s in offsets])
+        out = {}
+        for lead in (0.0, 0.02):
+            surface = SpeedSurface(maps, air_path_lead=lead, filter_reference=False)
+            out[lead] = surface.update(w, w, 0.0, 1.0, preview=preview)
+        single = 0.35 * (slope * 0.068) + 67.7
+        assert out[0.0]["torque_des_nm"] == pytest.approx(single, rel=1e-9)
+        assert out[0.02]["torque_des_nm"] == pytest.approx(single, rel=1e-9)
+        demand = 0.35 * demand_accel + 67.7
+        assert out[0.02]["mass_des_kg"] == pytest.approx(
+            maps.on(ops.SCALAR).mass_for_torque(w, demand), rel=1e-9
+        )
+        assert out[0.02]["mass_des_kg"] > out[0.0]["mass_des_kg"]
+
+
+def test_direction_dependent_advance_takes_out_the_second_harmonic():
+    """The test stand's torque follows a rising charge on the fuel path and a falling one on the
+    air path (``min(fuel, air/AFR)``), about 31 ms apart at 3000 rpm (``python -m
+    throttle_core.teststand``: 50.6 against 18.9 ms).  The minimum of two copies of a sine
+    ``delta`` apart has a second harmonic of ``(4/(3*pi))*sin(Omega*delta/2)`` of its swing:
+    at 3 Hz, ``0.424 * sin(18.85 * 0.0155) * 75 N m = 9.2 N m``; measured 11.8 N m in the engine's
+    torque with one advance (the map's curvature adds to it), asserted within 0.8-1.5 x of the
+    estimate.  With ``air_path_lead_s`` (the robust mode's 25 ms) the demand is the larger of
+    the two: the torque's second harmonic falls to half (measured 6.1 N m) and the speed
+    error's from 7.6 to 3.9 rpm (seed 1); asserted at most 0.6 x each."""
+    torque, speed = {}, {}
+    for lead in (0.0, 0.025):
+        sc = load_scenario(
+            "fig11_experiment_3hz",
+            ROBUST,
+            overrides={"speed_surface": {"robust.air_path_lead_s": lead}},
+        )
+        out = simulate(sc)
+        fit = _harmonic_fit(out, 3.0, 3.0)
+        swing, torque[lead] = fit(out["engine/ground_truth"]["torque_delayed_nm"])
+        speed[lead] = fit((out.speed - out.speed_des) * 60.0 / (2.0 * np.pi))[1]
+        if lead == 0.0:
+            estimate = 4.0 / (3.0 * math.pi) * math.sin(2 * math.pi * 3.0 * 0.0155) * swing
+            assert 0.8 * estimate <= torque[lead] <= 1.5 * estimate, (torque, estimate)
+    assert torque[0.025] <= 0.6 * torque[0.0], torque
+    assert speed[0.025] <= 0.6 * speed[0.0], speed
 
 
 def test_sliding_beats_the_fair_pi_at_3hz():

@@ -7,8 +7,9 @@ Each scenario of :data:`PAPER` runs through the node graph in lock-step
 graph's topics), is read back from its bag, and gives its figure(s) and
 metrics; the PI baseline runs the same scenario offline.  ``report.md``
 sets the paper's claim beside the measured numbers and, for a full run, a
-claim-by-claim verdict (:func:`claims`: offline over five seeds, the paper's
-laws and the robust additions on the test-stand engine).  A progress bar
+claim-by-claim verdict (:func:`claims`: offline over five seeds, twenty for
+the sines, the paper's laws and the robust additions on the test-stand
+engine).  A progress bar
 shows the scenarios as they run.
 """
 
@@ -173,8 +174,9 @@ def _span(values) -> str:
     return f"{min(values):.1f}-{max(values):.1f}" if len(values) > 1 else f"{values[0]:.1f}"
 
 
-def claims(seeds=(1, 2, 3, 4, 5)) -> list[dict]:
-    """The paper's claims, one by one, measured (offline, one engine per run, ``seeds``)."""
+def claims(seeds=(1, 2, 3, 4, 5), sine_seeds=tuple(range(1, 21))) -> list[dict]:
+    """The paper's claims, one by one, measured (offline, one engine per run, ``seeds``; the
+    20 rpm claims of Figs 9-11 on ``sine_seeds``, the issue's 20)."""
     rows = []
 
     def verdict(ok):
@@ -226,14 +228,15 @@ def claims(seeds=(1, 2, 3, 4, 5)) -> list[dict]:
         ("fig11_experiment_3hz", 3),
     ):
         for robust in (False, True):
-            got = _errors(name, seeds, robust)
+            got = _errors(name, sine_seeds, robust)
             peaks, rms = [g[1] for g in got], [g[0] for g in got]
             mode = "robust additions" if robust else "the paper's laws"
+            over = sum(p >= LIMIT_RPM for p in peaks)
             rows.append(
                 {
                     "claim": f"Fig. {8 + hz} (test stand, {mode}): {hz} Hz within 20 rpm",
-                    "measured": f"peak {_span(peaks)} rpm, RMS {_span(rms)} rpm "
-                    f"over {len(seeds)} seeds",
+                    "measured": f"peak {_span(peaks)} rpm ({over} of {len(peaks)} seeds at 20 "
+                    f"or more), RMS {_span(rms)} rpm",
                     "verdict": verdict(max(peaks) < LIMIT_RPM),
                 }
             )

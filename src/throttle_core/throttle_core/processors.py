@@ -377,6 +377,7 @@ class SpeedSurfaceCore(Core):
             integral_gain=p["robust.integral_gain_1_s2"],
             inertia_gain=p["robust.inertia_gain"],
             advance_gain=p["robust.advance_gain"],
+            air_path_lead=p["robust.air_path_lead_s"],
         )
 
     def apply(self, changed):

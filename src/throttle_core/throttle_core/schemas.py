@@ -537,6 +537,15 @@ SPEED_SURFACE = Schema(
             high=1.0,
         ),
         Param(
+            "robust.air_path_lead_s",
+            0.0,
+            "Direction-dependent advance: the torque demand is the larger of the desired torque "
+            "at t_adv and at t_adv minus this lead (a falling charge reaches the torque this much "
+            "sooner than a rising one) [s]; 0: off (one advance, the paper)",
+            low=0.0,
+            high=0.1,
+        ),
+        Param(
             "reference.min_speed_rpm",
             600.0,
             "Lowest reference speed followed [rpm]",

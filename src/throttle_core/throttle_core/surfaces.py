@@ -7,7 +7,7 @@ input of :class:`ManifoldMassSurface`, which drives ``S2 = m_a - m_a_des`` with
 ``dS2/dt = -lambda2*S2`` (eqs 11-18) and inverts the throttle map for the plate
 angle (eq 14).
 
-Beyond the paper, the speed surface has four robust additions, each a
+Beyond the paper, the speed surface has five robust additions, each a
 parameter that is zero (off, the paper's law) by default:
 
 * a switching term ``-J_e*k*sat(S1/phi)`` with a boundary layer ``phi``
@@ -38,7 +38,33 @@ parameter that is zero (off, the paper's law) by default:
   turns into ``S1 = -d*xi``, ``xi`` the modelled loop's response to the
   reference's jerk (:class:`LoopResponse`); so ``dt_hat/dt =
   -gamma_t*S1*xi``, correlated with the loop's own lag.  Projected to
-  ``t_adv +/- 30 ms``, frozen while the torque demand saturates.
+  ``t_adv +/- 30 ms``, frozen while the torque demand saturates;
+* a direction-dependent advance (``air_path_lead``, ``L``): a port-injected
+  engine burns ``min(fuel, air/AFR)``, and its fuel was metered from the air
+  one fuel path earlier, so its torque follows a rising charge late (lean,
+  fuel-limited) and a falling one early (rich, air-limited): ``T(t) =
+  min(c(t - d_a), c(t - d_f))``, ``c`` the charge in torque units, ``d_f -
+  d_a`` about 31 ms on the test stand at 3000 rpm (``python -m
+  throttle_core.teststand``).  For a sine of swing ``A`` the minimum of two
+  copies ``delta`` apart is the copy at the mean delay times
+  ``cos(Omega*delta/2)`` less ``A*sin(Omega*delta/2)*|cos|``: a second harmonic
+  of ``(4/(3*pi))*sin(Omega*delta/2)*A`` (12 % of the swing at 3 Hz) that no
+  single advance inverts.  Its inverse is the larger of the two demands,
+  ``c(t) = max(T(t + d_a), T(t + d_f))``: on a rising piece the fuel path's
+  term is the larger and the engine takes it late, on a falling one the air
+  path's, so ``min(c(t - d_a), c(t - d_f)) = T(t)``.  The surface asks the
+  map for the air mass of ``max(T_des(t_adv + L/2), T_des(t_adv - L/2))``:
+  centred on ``t_adv``, since the single advance (``extra_s``, calibrated)
+  matches the mean of the two paths, where the fundamental's phase is.
+  Only the mass demand takes the maximum: ``torque_des_nm``, what the
+  engine is to make, stays the single advance's, and so do the inertia
+  identification and the adaptation (fed the maximum, they read its mean
+  and second harmonic as torque the engine made: at ``L`` 30 ms ``J_hat``
+  settled 6 % higher and the error's fundamental rose from 7.7 to 12.8
+  rpm).  Measured on the test stand (3 Hz, seed 1, the other robust
+  additions on): the error's second harmonic 7.6 against 3.9 rpm with
+  ``L`` 25 ms, best over 20 seeds between 22.5 and 27.5 ms, below the 31 ms
+  of the paths because the manifold loop rounds the maximum's corners.
 """
 
 from __future__ import annotations
@@ -129,6 +155,7 @@ class SpeedSurface:
     integral_gain : float, 1/s^2; ``k_i`` (0: off)
     inertia_gain : float, kg m^2/s; ``gamma_J`` of the inertia estimate (0: off)
     advance_gain : float, s^2/rad; ``gamma_t`` of the advance estimate (0: off)
+    air_path_lead : float, s; ``L`` of the direction-dependent advance (0: off)
     n : None (one engine, floats) or number of draws
     """
 
@@ -165,6 +192,7 @@ class SpeedSurface:
         integral_gain=0.0,
         inertia_gain=0.0,
         advance_gain=0.0,
+        air_path_lead=0.0,
         n=None,
     ):
         if advance not in ADVANCE_MODES:
@@ -187,6 +215,7 @@ class SpeedSurface:
             integral_gain=integral_gain,
             inertia_gain=inertia_gain,
             advance_gain=advance_gain,
+            air_path_lead=air_path_lead,
         )
         self.reset()
 
@@ -205,6 +234,7 @@ class SpeedSurface:
         integral_gain,
         inertia_gain=0.0,
         advance_gain=0.0,
+        air_path_lead=0.0,
     ):
         """Set the gains and the model (live); the filter, history and estimates carry on."""
         if advance not in ADVANCE_MODES:
@@ -221,6 +251,7 @@ class SpeedSurface:
         self.integral_gain = float(integral_gain)
         self.inertia_gain = float(inertia_gain)
         self.advance_gain = float(advance_gain)
+        self.air_path_lead = float(air_path_lead)
         if hasattr(self, "integral"):
             if self.integral_gain == 0.0:
                 self.integral = 0.0 * self.integral
@@ -293,8 +324,20 @@ class SpeedSurface:
             accel = accel_des
         elif self.advance == "preview" and preview is not None:
             accel = xp.interp(t_adv, preview)
+            if self.air_path_lead > 0.0:
+                half = 0.5 * self.air_path_lead
+                demand = xp.maximum(
+                    xp.interp(t_adv + half, preview), xp.interp(t_adv - half, preview)
+                )
         else:
-            accel = extrapolate_acceleration(self._accel_history, t_adv / self.sample_period)
+            n_adv = t_adv / self.sample_period
+            accel = extrapolate_acceleration(self._accel_history, n_adv)
+            if self.air_path_lead > 0.0:
+                half = 0.5 * self.air_path_lead / self.sample_period
+                demand = xp.maximum(
+                    extrapolate_acceleration(self._accel_history, n_adv + half),
+                    extrapolate_acceleration(self._accel_history, n_adv - half),
+                )
         # J_hat = (J_e/C_t)_hat * C_t_hat: the dynamics identify the ratio, the C_t estimate
         # (the load balance) the scale, so an adapting C_t does not drag the inertia along
         inertia = (
@@ -307,7 +350,11 @@ class SpeedSurface:
             )
         integral = -inertia * self.integral_gain * self.integral
         torque_des = inertia * (accel - self.lambda1 * s1) + switching + integral + self.load_torque
-        mass_des = self.m.mass_for_torque(speed, torque_des / ct_hat)
+        # the torque the engine is to make; with the air-path lead, the demand that makes it
+        demand_des = torque_des
+        if self.air_path_lead > 0.0 and self.advance != "none":
+            demand_des = torque_des + inertia * (demand - accel)
+        mass_des = self.m.mass_for_torque(speed, demand_des / ct_hat)
         saturated = (mass_des <= self.m.mass_min) | (mass_des >= self.m.mass_max)
         h = self.sample_period
         if self.integral_gain > 0.0:
