@@ -73,7 +73,7 @@ timing-long: install/.built
 
 ## Processes joining the domain of a real-time run, beside two busy loops (results/join_stall).
 join-stall: install/.built
-	$(WITH_ENV) python benchmarks/join_stall.py --runs 12 --kinds subscriber --transports shm,auto
+	$(WITH_ENV) python benchmarks/join_stall.py --runs 12 --kinds subscriber --transports shm,udp
 	$(WITH_ENV) python benchmarks/join_stall.py --runs 8 --kinds subscriber --transports shm,udp \
 	    --realtime off --out results/join_stall_off
 

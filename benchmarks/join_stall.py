@@ -2,7 +2,7 @@
 """Stalls of the real-time graph while other processes join its domain.
 
 ``python benchmarks/join_stall.py [--runs 6] [--load busy] [--realtime on]
-[--kinds subscriber,none] [--transports shm,auto] [--joiners subnet]
+[--kinds subscriber,none] [--transports shm,udp] [--joiners subnet]
 [--out results/join_stall]``
 
 Each run is the Fig. 9 scenario (1 Hz about 3000 rpm) through the graph in
@@ -18,10 +18,10 @@ new Python process starts and lives 3 s after joining; by kind it
 processes: ``shm``, Fast DDS's default as the graph's
 ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` has it (shared memory between
 the processes of the host, loopback UDP besides: ``dds.shared_memory`` on);
-``udp``, loopback UDP only (``off``,
-:func:`throttle_nodes.realtime.choose_transport`); ``auto``, the default:
-with the realtime option, UDP for its real-time processes, shared memory for
-the others (the recorder, the lifecycle manager); without it, shared memory.  The processes started
+``udp``, loopback UDP only (``off``, the default,
+:func:`throttle_nodes.realtime.choose_transport`); ``auto``: with the
+realtime option, UDP for its real-time processes, shared memory for the
+others (the recorder, the lifecycle manager); without it, shared memory.  The processes started
 have Fast DDS's default transports and (``--joiners``) the ROS default
 discovery range, SUBNET, as a shell without ``ROS_AUTOMATIC_DISCOVERY_RANGE``
 has it, or the graph's LOCALHOST; a subscriber prints how many samples it
@@ -174,7 +174,7 @@ def main(argv=None) -> int:
     parser.add_argument("--load", choices=("idle", "busy"), default="busy")
     parser.add_argument("--realtime", choices=("off", "on"), default="on")
     parser.add_argument("--kinds", default="subscriber,none")
-    parser.add_argument("--transports", default="shm,auto")
+    parser.add_argument("--transports", default="shm,udp")
     parser.add_argument("--joiners", choices=sorted(JOINERS), default="subnet")
     parser.add_argument("--out", type=Path, default=Path("results") / "join_stall")
     args = parser.parse_args(argv)

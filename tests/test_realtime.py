@@ -1,9 +1,9 @@
-"""The realtime option's transport: real-time processes talk DDS without shared memory.
+"""The node processes' transport: they talk DDS without shared memory by default.
 
 A process joining the domain over Fast DDS's shared-memory transport stalls
 the graph about 330 ms beside busy processes (``benchmarks/join_stall.py``),
-so with the realtime option a process leaves shared memory out
-(``dds.shared_memory`` auto or off).  How depends on the discovery range:
+so a node process leaves shared memory out (``dds.shared_memory`` off, the
+default; auto: only with the realtime option).  How depends on the discovery range:
 rmw_fastrtps builds LOCALHOST's transports itself, with shared memory,
 whatever ``FASTDDS_BUILTIN_TRANSPORTS`` says.
 """
@@ -70,11 +70,27 @@ def test_what_the_environment_chose_is_left_alone(clean_env, env, shared_memory,
 @pytest.mark.parametrize("shared_memory, changed", [("auto", False), ("on", False), ("off", True)])
 def test_without_a_priority_only_off_takes_shared_memory_away(clean_env, shared_memory, changed):
     """``dds.shared_memory`` auto means Fast DDS's default for a process on the default
-    scheduler (priority 0: nothing else of the realtime option is applied either)."""
+    scheduler (priority 0: nothing else of the realtime option is applied either); off takes
+    shared memory away there too."""
     report = realtime.apply(0, shared_memory=shared_memory)
     assert report["realtime"].startswith("off")
     assert ("FASTDDS_BUILTIN_TRANSPORTS" in os.environ) is changed
     assert ("transport" in report) is changed
+
+
+def test_shared_memory_is_off_by_default(clean_env, tmp_path):
+    """A node started from a file that does not name ``dds.shared_memory`` (as
+    ``config/defaults.yaml`` and every scenario) leaves shared memory out, realtime option or
+    not: the process reads ``off`` from the schema's default and ``apply`` takes UDP."""
+    from throttle_nodes.process import realtime_settings
+    from throttle_nodes.speed_surface import SpeedSurfaceNode
+
+    empty = tmp_path / "p.yaml"
+    empty.write_text("/**:\n  ros__parameters:\n    lambda1: 10.0\n")
+    priority, _, _, shared_memory = realtime_settings([SpeedSurfaceNode], [str(empty)])
+    assert (priority, shared_memory) == (0, "off")
+    assert "transport" in realtime.apply(priority, shared_memory=shared_memory)
+    assert os.environ["FASTDDS_BUILTIN_TRANSPORTS"] == "UDPv4"
 
 
 _PEER = """

@@ -1,11 +1,13 @@
 <?xml version="1.0" encoding="UTF-8" ?>
 <!--
-  Fast DDS participant profile of the graph's real-time processes (realtime option,
-  dds.shared_memory auto or off): UDPv4 on the loopback interface only, no shared memory.
+  Fast DDS participant profile of the graph's node processes (dds.shared_memory off, the
+  default; auto: the realtime option's processes): UDPv4 on the loopback interface only, no
+  shared memory.
 
   Why: beside busy processes, a process that joins the domain over Fast DDS's shared-memory
   transport has been measured to stall the graph about 330 ms (README, Timing;
-  benchmarks/join_stall.py), which trips the actuator's watchdog in a real-time graph.  With ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, rmw_fastrtps
+  benchmarks/join_stall.py), which trips the actuator's watchdog in a real-time graph.  With
+  ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, rmw_fastrtps
   replaces the participant's transports with shared memory and loopback UDP, whatever
   FASTDDS_BUILTIN_TRANSPORTS or a profile say; so the process switches to SYSTEM_DEFAULT and
   this profile, which keeps what LOCALHOST means (nothing leaves the host: the loopback is the

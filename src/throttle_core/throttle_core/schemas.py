@@ -194,11 +194,11 @@ RT_LOCK = Param(
 )
 RT_SHM = Param(
     "dds.shared_memory",
-    "auto",
-    "Fast DDS's shared-memory transport for the node's process: off (UDPv4 only), on, or auto: "
-    "off with a realtime.priority set, on otherwise. Beside busy processes a process joining "
-    "over shared memory can stall the graph about 330 ms (README, Timing). An environment that "
-    "already chooses Fast DDS's transports is left as it is",
+    "off",
+    "Fast DDS's shared-memory transport for the node's process: off (UDPv4 only, the default), "
+    "on, or auto: off with a realtime.priority set, on otherwise. Beside busy processes a "
+    "process joining over shared memory can stall the graph about 330 ms (README, Timing). An "
+    "environment that already chooses Fast DDS's transports is left as it is",
     choices=("auto", "on", "off"),
     read_only=True,
 )

@@ -320,24 +320,13 @@ class SpeedSurface:
         else:
             self._accel_history = (accel_des,) + self._accel_history[:2]
         t_adv = self.advance_time(speed)
-        if self.advance == "none":
-            accel = accel_des
-        elif self.advance == "preview" and preview is not None:
-            accel = xp.interp(t_adv, preview)
-            if self.air_path_lead > 0.0:
-                half = 0.5 * self.air_path_lead
-                demand = xp.maximum(
-                    xp.interp(t_adv + half, preview), xp.interp(t_adv - half, preview)
-                )
-        else:
-            n_adv = t_adv / self.sample_period
-            accel = extrapolate_acceleration(self._accel_history, n_adv)
-            if self.air_path_lead > 0.0:
-                half = 0.5 * self.air_path_lead / self.sample_period
-                demand = xp.maximum(
-                    extrapolate_acceleration(self._accel_history, n_adv + half),
-                    extrapolate_acceleration(self._accel_history, n_adv - half),
-                )
+        accel = demand = self._accel_at(t_adv, accel_des, preview)
+        if self.air_path_lead > 0.0 and self.advance != "none":
+            half = 0.5 * self.air_path_lead
+            demand = xp.maximum(
+                self._accel_at(t_adv + half, accel_des, preview),
+                self._accel_at(t_adv - half, accel_des, preview),
+            )
         # J_hat = (J_e/C_t)_hat * C_t_hat: the dynamics identify the ratio, the C_t estimate
         # (the load balance) the scale, so an adapting C_t does not drag the inertia along
         inertia = (
@@ -351,9 +340,7 @@ class SpeedSurface:
         integral = -inertia * self.integral_gain * self.integral
         torque_des = inertia * (accel - self.lambda1 * s1) + switching + integral + self.load_torque
         # the torque the engine is to make; with the air-path lead, the demand that makes it
-        demand_des = torque_des
-        if self.air_path_lead > 0.0 and self.advance != "none":
-            demand_des = torque_des + inertia * (demand - accel)
+        demand_des = torque_des if demand is accel else torque_des + inertia * (demand - accel)
         mass_des = self.m.mass_for_torque(speed, demand_des / ct_hat)
         saturated = (mass_des <= self.m.mass_min) | (mass_des >= self.m.mass_max)
         h = self.sample_period
@@ -384,6 +371,14 @@ class SpeedSurface:
             "inertia_hat_kg_m2": inertia,
             "saturated": saturated,
         }
+
+    def _accel_at(self, offset, accel_des, preview):
+        """``wdot_des(t + offset)``: from the preview, by eq (22), or now (advance ``none``)."""
+        if self.advance == "none":
+            return accel_des
+        if self.advance == "preview" and preview is not None:
+            return self.xp.interp(offset, preview)
+        return extrapolate_acceleration(self._accel_history, offset / self.sample_period)
 
     def _reference_is_slow(self, accel_des) -> bool:
         """Is the reference's dominant frequency, ``sqrt(<jerk^2>/<accel^2>)``, below the limit?

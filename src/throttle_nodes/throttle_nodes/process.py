@@ -105,13 +105,13 @@ def realtime_settings(classes, files) -> tuple:
         raw = read_param_files(*files)
         values = [node_values(raw, cls.NODE) for cls in classes]
     except (ParameterError, OSError):
-        return (0, "", True, "auto")
+        return (0, "", True, "off")
     best = max(values, key=lambda v: v.get("realtime.priority", 0))
     return (
         best.get("realtime.priority", 0),
         best.get("realtime.cpus", ""),
         best.get("realtime.lock_memory", True),
-        best.get("dds.shared_memory", "auto"),
+        best.get("dds.shared_memory", "off"),
     )
 
 

@@ -8,18 +8,22 @@ priority (the control chain above the recorder), is pinned to
 fault stalls a sample, and freezes the garbage collector after start-up:
 everything allocated so far moves to a generation that is never scanned, and
 the cyclic collector runs only when the loop is idle
-(:class:`IdleCollector`), never in the middle of a sample.  And it talks
-DDS without shared memory (:func:`choose_transport`) unless
-``dds.shared_memory`` keeps it (``on``; ``off`` takes shared memory away
-without the realtime option too): beside busy processes, a process
-joining the domain over Fast DDS's shared-memory transport has been measured
-to stall the graph about 330 ms (``benchmarks/join_stall.py``), long enough
-for the actuator's watchdog to trip when its own process was not held too.
+(:class:`IdleCollector`), never in the middle of a sample.
+
+Every node process, with the option or without it, talks DDS without shared
+memory (:func:`choose_transport`) unless ``dds.shared_memory`` keeps it
+(``off``, the default; ``on``; ``auto``: off only for a process with a
+priority): beside busy processes, a process joining the domain over Fast
+DDS's shared-memory transport has been measured to stall the graph about
+330 ms (``benchmarks/join_stall.py``), with the option long enough for the
+actuator's watchdog to trip when its own process was not held too.  UDP on
+the loopback was measured to cost nothing against it, in real time and in
+lock-step (README, Timing).
 
 Every step reports what it did or why it could not (not root, no RT budget,
 fewer CPUs than asked): :func:`apply` returns the lines, the nodes log them and
-put them on ``/diagnostics``.  With priority 0 nothing is changed, except
-the transport where ``dds.shared_memory`` is ``off``.
+put them on ``/diagnostics``.  With priority 0 nothing is changed but the
+transport (``dds.shared_memory`` off, the default).
 """
 
 from __future__ import annotations
@@ -92,12 +96,12 @@ def choose_transport(shared_memory: bool) -> str:
 
 
 def apply(
-    priority: int, cpus: str = "", lock_memory: bool = True, shared_memory: str = "auto"
+    priority: int, cpus: str = "", lock_memory: bool = True, shared_memory: str = "off"
 ) -> dict:
     """Apply the settings to this process; return ``{setting: what happened}``.
 
-    ``shared_memory`` (``dds.shared_memory``): ``off``, ``on``, or ``auto`` (off with a
-    priority set, Fast DDS's default otherwise)."""
+    ``shared_memory`` (``dds.shared_memory``): ``off`` (the default), ``on``, or ``auto`` (off
+    with a priority set, Fast DDS's default otherwise)."""
     report: dict = {}
     udp = shared_memory == "off" or (shared_memory == "auto" and priority > 0)
     if priority <= 0:
