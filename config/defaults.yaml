@@ -108,7 +108,7 @@
       integral_gain_1_s2: 0.0  # Integral action k_i of -J_e*k_i*int(S1) [1/s^2]; 0: off (the paper's law)
       inertia_gain: 0.0  # Inertia estimate: gamma_J of the instrumental-variable gradient on the equation error J_hat*dw/dt - (T(t - t_adv) - T_L) [kg m^2/s]; 0: off (J_e fixed, the paper)
       advance_gain: 0.0  # Advance estimate: gamma_t of dt_hat/dt = -gamma_t*S1*jerk_des [s^2/rad]; 0: off (the modelled advance)
-      air_path_lead_s: 0.0  # Direction-dependent advance: the torque demand is the larger of the desired torque at t_adv and at t_adv minus this lead (a falling charge reaches the torque this much sooner than a rising one) [s]; 0: off (one advance, the paper)
+      air_path_lead_s: 0.0  # Direction-dependent advance L: the air mass is asked for the larger of the desired torques at t_adv + L/2 and t_adv - L/2 (a falling charge reaches the torque about this much sooner than a rising one) [s]; 0: off (one advance, the paper)
     reference:
       min_speed_rpm: 600.0  # Lowest reference speed followed [rpm]
       max_speed_rpm: 6000.0  # Highest reference speed followed [rpm]

@@ -539,9 +539,9 @@ SPEED_SURFACE = Schema(
         Param(
             "robust.air_path_lead_s",
             0.0,
-            "Direction-dependent advance: the torque demand is the larger of the desired torque "
-            "at t_adv and at t_adv minus this lead (a falling charge reaches the torque this much "
-            "sooner than a rising one) [s]; 0: off (one advance, the paper)",
+            "Direction-dependent advance L: the air mass is asked for the larger of the desired "
+            "torques at t_adv + L/2 and t_adv - L/2 (a falling charge reaches the torque about "
+            "this much sooner than a rising one) [s]; 0: off (one advance, the paper)",
             low=0.0,
             high=0.1,
         ),

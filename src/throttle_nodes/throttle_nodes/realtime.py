@@ -17,8 +17,8 @@ priority): beside busy processes, a process joining the domain over Fast
 DDS's shared-memory transport has been measured to stall the graph about
 330 ms (``benchmarks/join_stall.py``), with the option long enough for the
 actuator's watchdog to trip when its own process was not held too.  UDP on
-the loopback was measured to cost nothing against it, in real time and in
-lock-step (README, Timing).
+the loopback was measured to cost 0.1-0.6 ms of latency median in real time
+and nothing in lock-step (README, Timing).
 
 Every step reports what it did or why it could not (not root, no RT budget,
 fewer CPUs than asked): :func:`apply` returns the lines, the nodes log them and
