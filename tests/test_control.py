@@ -244,7 +244,7 @@ def test_robust_additions_at_2_and_3hz_on_the_test_stand(name):
     3 Hz, which the loop (lambda1 = 10 1/s behind a 50 ms delay) passes as
     12-14 rpm RMS (measured 11.4-12.0 at 2 Hz, 13.5-14.0 at 3 Hz over 5 seeds);
     the inertia estimate and the direction-dependent advance remove most of
-    it (measured 5.9-6.8 at 2 Hz and 7.1-7.5 at 3 Hz).  Asserted: robust RMS
+    it (measured 5.5-6.9 at 2 Hz and 7.2-7.6 at 3 Hz).  Asserted: robust RMS
     <= 10 rpm on every seed (the issue's 3 Hz target), the paper's RMS at least
     1.5 x the robust one on the median.
     """
