@@ -36,6 +36,7 @@ from throttle_core.config import node_values, read_param_files
 from throttle_core.maps import MapError
 from throttle_core.parameters import ParameterError
 from throttle_core.registry import NODES
+from throttle_core.schemas import REALTIME
 
 from . import realtime
 from .base import ConfigurationError, param_files_in
@@ -101,18 +102,14 @@ def realtime_settings(classes, files) -> tuple:
     Read before rclpy starts (a node's parameters exist only once it does);
     invalid files are left to the nodes' own start-up check.
     """
+    defaults = {p.name: p.default for p in REALTIME}
     try:
         raw = read_param_files(*files)
-        values = [node_values(raw, cls.NODE) for cls in classes]
+        values = [{**defaults, **node_values(raw, cls.NODE)} for cls in classes]
     except (ParameterError, OSError):
-        return (0, "", True, "off")
-    best = max(values, key=lambda v: v.get("realtime.priority", 0))
-    return (
-        best.get("realtime.priority", 0),
-        best.get("realtime.cpus", ""),
-        best.get("realtime.lock_memory", True),
-        best.get("dds.shared_memory", "off"),
-    )
+        values = [defaults]
+    best = max(values, key=lambda v: v["realtime.priority"])
+    return tuple(best[p.name] for p in REALTIME)
 
 
 #: Stopping: how long a node that drains (the recorder) may take what has already arrived [s]
