@@ -18,6 +18,7 @@ from throttle_core.simulator import load_scenario, simulate
 from throttle_core import ops
 from throttle_core.maps import EngineMaps
 from throttle_core.ops import Table1D
+from throttle_core.reference import Sine
 from throttle_core.surfaces import ManifoldMassSurface, SpeedSurface
 from throttle_core.teststand import TestStandEngine
 from throttle_core.units import rpm_to_rad_s
@@ -244,7 +245,7 @@ def test_robust_additions_at_2_and_3hz_on_the_test_stand(name):
     3 Hz, which the loop (lambda1 = 10 1/s behind a 50 ms delay) passes as
     12-14 rpm RMS (measured 11.4-12.0 at 2 Hz, 13.5-14.0 at 3 Hz over 5 seeds);
     the inertia estimate and the direction-dependent advance remove most of
-    it (measured 5.5-6.9 at 2 Hz and 7.2-7.6 at 3 Hz).  Asserted: robust RMS
+    it (measured 5.8-6.7 at 2 Hz and 6.4-7.1 at 3 Hz).  Asserted: robust RMS
     <= 10 rpm on every seed (the issue's 3 Hz target), the paper's RMS at least
     1.5 x the robust one on the median.
     """
@@ -257,7 +258,7 @@ def test_robust_additions_at_2_and_3hz_on_the_test_stand(name):
 def test_2hz_within_20_rpm_on_20_seeds_with_the_robust_additions():
     """Section 6's 20 rpm at 2 Hz +/-100 rpm, against the test stand, with the robust
     additions: every one of 20 seeds (sensor noise draws) under 20 rpm of peak after the 1 s
-    settling time (measured 13.1-18.7 rpm; the paper's laws 22.8-25.2 over 5 seeds, README)."""
+    settling time (measured 13.2-19.2 rpm; the paper's laws 22.8-25.2 over 5 seeds, README)."""
     _, peak = _teststand("fig10_experiment_2hz", True, seeds=range(1, 21))
     assert np.all(peak < 20.0), peak
 
@@ -332,6 +333,60 @@ def test_direction_dependent_advance_takes_out_the_second_harmonic():
             assert 0.8 * estimate <= torque[lead] <= 1.5 * estimate, (torque, estimate)
     assert torque[0.025] <= 0.6 * torque[0.0], torque
     assert speed[0.025] <= 0.6 * speed[0.0], speed
+
+
+def _bands(frequency, seconds=2.0, amplitude_rpm=100.0):
+    """The speed surface's reference band, sample by sample, for the paper's sine (0.5 s
+    ramp-in) of ``frequency`` about 3000 rpm."""
+    surface = SpeedSurface(EngineMaps.from_file(cfg.default_maps_file()))
+    sine = Sine(rpm_to_rad_s(3000.0), rpm_to_rad_s(amplitude_rpm), frequency, 0.5)
+    h = surface.sample_period
+    return [surface._reference_band(float(sine.sample(k * h)[1])) for k in range(int(seconds / h))]
+
+
+def test_reference_band_waits_for_a_settled_estimate():
+    """The band changes only after 0.25 s (21 samples) on the other side of 4.5 Hz.
+
+    Over the first period the 1 s means of ``jerk^2`` and ``accel^2`` are short sums that
+    flicker across the limit: a 5 Hz sine's estimate dips below 4.5 Hz for single samples while
+    its ramp-in runs (7 samples between 0.13 and 0.42 s), which with no wait let the inertia
+    estimate learn there, where its phase misleads.  Asserted: 5 Hz is never ``slow`` and is
+    ``fast`` within 1 s; 3 Hz is never ``fast`` and is ``slow`` within 1 s; nothing changes
+    before 21 samples have been seen.
+    """
+    fast = _bands(5.0, amplitude_rpm=50.0)
+    slow = _bands(3.0)
+    assert "slow" not in fast and fast.index("fast") <= 83, fast
+    assert "fast" not in slow and slow.index("slow") <= 83, slow
+    assert set(fast[:21]) == {"unknown"} and set(slow[:21]) == {"unknown"}
+
+
+def test_5hz_keeps_the_model_inertia_and_drops_the_lead():
+    """5 Hz +/-50 rpm on the test stand with the robust additions: above the 4.5 Hz band the
+    inertia estimate never learns, so ``J_hat/Ct_hat`` stays the model's 0.35 kg m^2 to
+    rounding, and the air-path lead is dropped, so the run equals one with
+    ``air_path_lead_s: 0`` from the sample the band turns ``fast`` on (the lead's demand differs
+    only before it: the same peak after 5 s to 0.5 rpm; measured 29.0 against 29.2 rpm)."""
+    peaks = {}
+    for lead in (0.025, 0.0):
+        sc = load_scenario(
+            "fig11_experiment_3hz",
+            ROBUST,
+            overrides={
+                "speed_reference": {"frequency_hz": 5.0, "amplitude_rpm": 50.0},
+                "engine_plant": {"duration_s": 10.0},
+                "speed_surface": {"robust.air_path_lead_s": lead},
+            },
+        )
+        out = simulate(sc)
+        # the surface of sample k used the estimate of sample k-1
+        ratio = (
+            out["speed_surface/state"]["inertia_hat_kg_m2"][1:]
+            / out["adaptation/estimates"]["ct_hat"][:-1]
+        )
+        np.testing.assert_allclose(ratio, 0.35, rtol=1e-9)
+        peaks[lead] = tracking_error(out.t, out.speed, out.speed_des, 5.0)["peak_rpm"]
+    assert abs(peaks[0.025] - peaks[0.0]) <= 0.5 + 0.05 * peaks[0.0], peaks
 
 
 def test_sliding_beats_the_fair_pi_at_3hz():

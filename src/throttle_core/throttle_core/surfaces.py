@@ -65,6 +65,10 @@ parameter that is zero (off, the paper's law) by default:
   additions on): the error's second harmonic 7.6 against 3.9 rpm with
   ``L`` 25 ms, best over 20 seeds between 22.5 and 27.5 ms, below the 31 ms
   of the paths because the manifold loop rounds the maximum's corners.
+  While the reference runs faster than ``IDENT_MAX_HZ`` (its band is
+  ``"fast"``) the lead is dropped: at 5 Hz +/-50 rpm the maximum's mean
+  costs more than its second harmonic gains (worst peak over 6 seeds, 15 s
+  runs counted from 5 s: 29 rpm without it against 54 rpm with it).
 """
 
 from __future__ import annotations
@@ -172,6 +176,13 @@ class SpeedSurface:
     #: uncertain by Omega*30 ms, about 50 deg at 4.5 Hz; beyond it the correlations mislead (at
     #: 5 Hz, ungated, they drove the inertia estimate to its bound and the loop unstable).
     IDENT_MAX_HZ = 4.5
+    #: The reference's band (below or above ``IDENT_MAX_HZ``) changes only once the spectral
+    #: estimate has stayed on the other side for this long [s], one period at 4 Hz: over the
+    #: reference's first period the 1 s means are short sums that flicker across the limit (a
+    #: 5 Hz sine's ramp-in read as slower for 7 samples, and the inertia estimate learned from
+    #: them, 0.35 -> 0.29 kg m^2, then froze there).  Measured at 3 Hz over 20 seeds: 0.12 /
+    #: 0.25 / 0.36 s gave peaks 22.7 / 20.5 / 21.3 rpm at most, 18.5 / 21.2 rpm with no wait.
+    BAND_HOLD_S = 0.25
 
     def __init__(
         self,
@@ -281,6 +292,8 @@ class SpeedSurface:
         self._last_accel = None
         self._accel_sq = self._jerk_sq = 0.0
         self._spectrum_pole = math.exp(-self.sample_period / 1.0)
+        self._band, self._band_next, self._band_run = "unknown", None, 0
+        self._band_hold = max(1, int(round(self.BAND_HOLD_S / self.sample_period)))
 
     def advance_time(self, speed):
         """``t_adv(w)`` [s] (with the adapted offset); 0 when the advance is off."""
@@ -321,7 +334,8 @@ class SpeedSurface:
             self._accel_history = (accel_des,) + self._accel_history[:2]
         t_adv = self.advance_time(speed)
         accel = demand = self._accel_at(t_adv, accel_des, preview)
-        if self.air_path_lead > 0.0 and self.advance != "none":
+        band = self._reference_band(accel_des)
+        if self.air_path_lead > 0.0 and self.advance != "none" and band != "fast":
             half = 0.5 * self.air_path_lead
             demand = xp.maximum(
                 self._accel_at(t_adv + half, accel_des, preview),
@@ -348,7 +362,7 @@ class SpeedSurface:
             # anti-windup: integrate only while the torque demand is within the map
             self.integral = xp.where(saturated, self.integral, self.integral + h * s1)
         loop_delay = xp.to_float(t_adv)  # the loop delay in samples is one number for a batch
-        slow = self._reference_is_slow(accel_des)
+        slow = band == "slow"
         if self.inertia_gain > 0.0 and slow:
             self._identify_inertia(
                 speed, torque_des / ct_hat, accel_des, loop_delay, saturated, ct_hat
@@ -380,23 +394,34 @@ class SpeedSurface:
             return self.xp.interp(offset, preview)
         return extrapolate_acceleration(self._accel_history, offset / self.sample_period)
 
-    def _reference_is_slow(self, accel_des) -> bool:
-        """Is the reference's dominant frequency, ``sqrt(<jerk^2>/<accel^2>)``, below the limit?
+    def _reference_band(self, accel_des) -> str:
+        """``"slow"``, ``"fast"`` or (until the first change) ``"unknown"``: where the reference's
+        dominant frequency, ``sqrt(<jerk^2>/<accel^2>)``, is against ``IDENT_MAX_HZ``.
 
         Both means first-order over 1 s, from the first sample; one number for a batch (the
-        reference is the same for every draw).
+        reference is the same for every draw).  The band changes once the estimate has been on
+        the other side for ``BAND_HOLD_S``.  The estimates learn only in ``"slow"``; the
+        air-path lead is dropped only in ``"fast"``.
         """
         accel = self.xp.to_float(accel_des)
         last, self._last_accel = self._last_accel, accel
         if last is None:
             self._accel_sq = accel * accel
-            return False
+            return self._band
         jerk = (accel - last) / self.sample_period
         a = self._spectrum_pole
         self._accel_sq = a * self._accel_sq + (1.0 - a) * accel * accel
         self._jerk_sq = a * self._jerk_sq + (1.0 - a) * jerk * jerk
         limit = 2.0 * math.pi * self.IDENT_MAX_HZ
-        return self._jerk_sq < limit * limit * self._accel_sq
+        side = "slow" if self._jerk_sq < limit * limit * self._accel_sq else "fast"
+        if side == self._band:
+            self._band_run = 0
+        else:
+            self._band_run = self._band_run + 1 if side == self._band_next else 1
+            self._band_next = side
+            if self._band_run >= self._band_hold:
+                self._band, self._band_run = side, 0
+        return self._band
 
     def _identify_inertia(self, speed, torque_map, accel_des, loop_delay, saturated, ct_hat):
         """One step of the inertia estimate (module docstring): filtered equation error.
