@@ -245,7 +245,7 @@ def test_robust_additions_at_2_and_3hz_on_the_test_stand(name):
     3 Hz, which the loop (lambda1 = 10 1/s behind a 50 ms delay) passes as
     12-14 rpm RMS (measured 11.4-12.0 at 2 Hz, 13.5-14.0 at 3 Hz over 5 seeds);
     the inertia estimate and the direction-dependent advance remove most of
-    it (measured 5.8-6.7 at 2 Hz and 6.4-7.1 at 3 Hz).  Asserted: robust RMS
+    it (measured 5.4-6.4 at 2 Hz and 4.6-5.5 at 3 Hz).  Asserted: robust RMS
     <= 10 rpm on every seed (the issue's 3 Hz target), the paper's RMS at least
     1.5 x the robust one on the median.
     """
@@ -255,11 +255,13 @@ def test_robust_additions_at_2_and_3hz_on_the_test_stand(name):
     assert np.median(paper) >= 1.5 * np.median(robust), (paper, robust)
 
 
-def test_2hz_within_20_rpm_on_20_seeds_with_the_robust_additions():
-    """Section 6's 20 rpm at 2 Hz +/-100 rpm, against the test stand, with the robust
+@pytest.mark.parametrize("name", ["fig10_experiment_2hz", "fig11_experiment_3hz"])
+def test_2_and_3hz_within_20_rpm_on_20_seeds_with_the_robust_additions(name):
+    """Section 6's 20 rpm at 2 and 3 Hz +/-100 rpm, against the test stand, with the robust
     additions: every one of 20 seeds (sensor noise draws) under 20 rpm of peak after the 1 s
-    settling time (measured 13.2-19.2 rpm; the paper's laws 22.8-25.2 over 5 seeds, README)."""
-    _, peak = _teststand("fig10_experiment_2hz", True, seeds=range(1, 21))
+    settling time (measured 12.9-16.4 rpm at 2 Hz, 12.8-15.6 at 3 Hz; the paper's laws
+    22-25 and 27-31 rpm, README)."""
+    _, peak = _teststand(name, True, seeds=range(1, 21))
     assert np.all(peak < 20.0), peak
 
 
@@ -312,11 +314,11 @@ def test_direction_dependent_advance_takes_out_the_second_harmonic():
     air path (``min(fuel, air/AFR)``), about 31 ms apart at 3000 rpm (``python -m
     throttle_core.teststand``: 50.6 against 18.9 ms).  The minimum of two copies of a sine
     ``delta`` apart has a second harmonic of ``(4/(3*pi))*sin(Omega*delta/2)`` of its swing:
-    at 3 Hz, ``0.424 * sin(18.85 * 0.0155) * 75 N m = 9.2 N m``; measured 11.8 N m in the engine's
+    at 3 Hz, ``0.424 * sin(18.85 * 0.0155) * 74 N m = 9.1 N m``; measured 11.4 N m in the engine's
     torque with one advance (the map's curvature adds to it), asserted within 0.8-1.5 x of the
     estimate.  With ``air_path_lead_s`` (the robust mode's 25 ms) the demand is the larger of
-    the two: the torque's second harmonic falls to half (measured 6.1 N m) and the speed
-    error's from 7.6 to 3.9 rpm (seed 1); asserted at most 0.6 x each."""
+    the two: the torque's second harmonic falls to half (measured 5.5 N m) and the speed
+    error's from 7.3 to 3.6 rpm (seed 1); asserted at most 0.6 x each."""
     torque, speed = {}, {}
     for lead in (0.0, 0.025):
         sc = load_scenario(
@@ -364,11 +366,11 @@ def test_reference_band_waits_for_a_settled_estimate():
 def test_5hz_keeps_the_model_inertia_and_drops_the_lead():
     """5 Hz +/-50 rpm on the test stand with the robust additions: above the 4.5 Hz band the
     inertia estimate never learns, so ``J_hat/Ct_hat`` stays the model's 0.35 kg m^2 to
-    rounding, and the air-path lead is dropped, so the run equals one with
-    ``air_path_lead_s: 0`` from the sample the band turns ``fast`` on (the lead's demand differs
-    only before it: the same peak after 5 s to 0.5 rpm; measured 29.0 against 29.2 rpm)."""
+    rounding, and the air-path lead is dropped once the band turns ``fast`` (within 1 s), so
+    the peak after 5 s is that of ``air_path_lead_s: 0`` within 0.5 rpm + 5 % (the two runs
+    differ in their first second only; measured 28.3 against 26.8 rpm)."""
     peaks = {}
-    for lead in (0.025, 0.0):
+    for lead in (0.02, 0.0):
         sc = load_scenario(
             "fig11_experiment_3hz",
             ROBUST,
@@ -386,7 +388,7 @@ def test_5hz_keeps_the_model_inertia_and_drops_the_lead():
         )
         np.testing.assert_allclose(ratio, 0.35, rtol=1e-9)
         peaks[lead] = tracking_error(out.t, out.speed, out.speed_des, 5.0)["peak_rpm"]
-    assert abs(peaks[0.025] - peaks[0.0]) <= 0.5 + 0.05 * peaks[0.0], peaks
+    assert abs(peaks[0.02] - peaks[0.0]) <= 0.5 + 0.05 * peaks[0.0], peaks
 
 
 def test_sliding_beats_the_fair_pi_at_3hz():

@@ -61,10 +61,11 @@ parameter that is zero (off, the paper's law) by default:
   identification and the adaptation (fed the maximum, they read its mean
   and second harmonic as torque the engine made: at ``L`` 30 ms ``J_hat``
   settled 6 % higher and the error's fundamental rose from 7.7 to 12.8
-  rpm).  Measured on the test stand (3 Hz, seed 1, the other robust
-  additions on): the error's second harmonic 7.6 against 3.9 rpm with
-  ``L`` 25 ms, best over 20 seeds between 22.5 and 27.5 ms, below the 31 ms
-  of the paths because the manifold loop rounds the maximum's corners.
+  rpm).  Measured on the test stand (3 Hz, seed 1, the robust mode's
+  other additions on): the error's second harmonic 7.3 against 3.6 rpm with
+  ``L`` 25 ms; the robust mode's 20 ms is the best peak over 40 seeds at
+  2 and 3 Hz (with the advance estimate on, 22.5-27.5 ms were), below the
+  31 ms of the paths because the manifold loop rounds the maximum's corners.
   While the reference runs faster than ``IDENT_MAX_HZ`` (its band is
   ``"fast"``) the lead is dropped: at 5 Hz +/-50 rpm the maximum's mean
   costs more than its second harmonic gains (worst peak over 6 seeds, 15 s
