@@ -316,7 +316,7 @@ def test_direction_dependent_advance_takes_out_the_second_harmonic():
     ``delta`` apart has a second harmonic of ``(4/(3*pi))*sin(Omega*delta/2)`` of its swing:
     at 3 Hz, ``0.424 * sin(18.85 * 0.0155) * 74 N m = 9.1 N m``; measured 11.4 N m in the engine's
     torque with one advance (the map's curvature adds to it), asserted within 0.8-1.5 x of the
-    estimate.  With ``air_path_lead_s`` (the robust mode's 25 ms) the demand is the larger of
+    estimate.  With ``air_path_lead_s`` 25 ms (the robust mode's is 20) the demand is the larger of
     the two: the torque's second harmonic falls to half (measured 5.5 N m) and the speed
     error's from 7.3 to 3.6 rpm (seed 1); asserted at most 0.6 x each."""
     torque, speed = {}, {}

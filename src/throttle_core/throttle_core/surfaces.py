@@ -69,7 +69,7 @@ parameter that is zero (off, the paper's law) by default:
   While the reference runs faster than ``IDENT_MAX_HZ`` (its band is
   ``"fast"``) the lead is dropped: at 5 Hz +/-50 rpm the maximum's mean
   costs more than its second harmonic gains (worst peak over 6 seeds, 15 s
-  runs counted from 5 s: 29 rpm without it against 54 rpm with it).
+  runs counted from 5 s: 29 rpm without it against 54 rpm with ``L`` 25 ms).
 """
 
 from __future__ import annotations
@@ -181,8 +181,9 @@ class SpeedSurface:
     #: estimate has stayed on the other side for this long [s], one period at 4 Hz: over the
     #: reference's first period the 1 s means are short sums that flicker across the limit (a
     #: 5 Hz sine's ramp-in read as slower for 7 samples, and the inertia estimate learned from
-    #: them, 0.35 -> 0.29 kg m^2, then froze there).  Measured at 3 Hz over 20 seeds: 0.12 /
-    #: 0.25 / 0.36 s gave peaks 22.7 / 20.5 / 21.3 rpm at most, 18.5 / 21.2 rpm with no wait.
+    #: them, 0.35 -> 0.29 kg m^2, then froze there).  Measured at 3 Hz over 20 seeds with the
+    #: earlier robust gains (gamma_J 1, the advance estimate on): the worst peak 22.7 / 20.5 /
+    #: 21.3 rpm with 0.12 / 0.25 / 0.36 s, 21.2 rpm with no wait.
     BAND_HOLD_S = 0.25
 
     def __init__(
