@@ -8,7 +8,8 @@
 /**/speed_surface:
   ros__parameters:
     lambda1: 7.0                # below the paper's 10: the 50 ms loop delay's phase margin on the
-                                # test stand (README, robust additions: 10 against 7 measured)
+                                # test stand (with 10: 3 Hz up to 20.2 rpm over 20 seeds, delay
+                                # -10 ms 23 over 4; with 7: 15.6 and 18)
     robust:
       inertia_gain: 0.5         # gamma_J [kg m^2/s]: J_hat half-way in 0.7-1.0 s at 2-3 Hz, then
                                 # wandering 1.0-1.8 % (1.0: 0.65-0.77 s, 1.8-3.1 %, and 2 Hz
