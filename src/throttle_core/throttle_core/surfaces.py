@@ -294,7 +294,8 @@ class SpeedSurface:
         self._last_accel = None
         self._accel_sq = self._jerk_sq = 0.0
         self._spectrum_pole = math.exp(-self.sample_period / 1.0)
-        self._band, self._band_next, self._band_run = "unknown", None, 0
+        # the band, and the last sample's side with how many samples in a row had it
+        self._band, self._side, self._side_run = "unknown", None, 0
         self._band_hold = max(1, int(round(self.BAND_HOLD_S / self.sample_period)))
 
     def advance_time(self, speed):
@@ -416,13 +417,10 @@ class SpeedSurface:
         self._jerk_sq = a * self._jerk_sq + (1.0 - a) * jerk * jerk
         limit = 2.0 * math.pi * self.IDENT_MAX_HZ
         side = "slow" if self._jerk_sq < limit * limit * self._accel_sq else "fast"
-        if side == self._band:
-            self._band_run = 0
-        else:
-            self._band_run = self._band_run + 1 if side == self._band_next else 1
-            self._band_next = side
-            if self._band_run >= self._band_hold:
-                self._band, self._band_run = side, 0
+        self._side_run = self._side_run + 1 if side == self._side else 1
+        self._side = side
+        if self._side_run >= self._band_hold:
+            self._band = side
         return self._band
 
     def _identify_inertia(self, speed, torque_map, accel_des, loop_delay, saturated, ct_hat):
