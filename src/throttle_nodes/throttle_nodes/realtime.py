@@ -37,6 +37,7 @@ import sys
 import time
 
 from throttle_core.config import config_dir
+from throttle_core.schemas import RT_CPUS, RT_LOCK, RT_SHM
 
 MCL_CURRENT, MCL_FUTURE = 1, 2
 
@@ -96,7 +97,10 @@ def choose_transport(shared_memory: bool) -> str:
 
 
 def apply(
-    priority: int, cpus: str = "", lock_memory: bool = True, shared_memory: str = "off"
+    priority: int,
+    cpus: str = RT_CPUS.default,
+    lock_memory: bool = RT_LOCK.default,
+    shared_memory: str = RT_SHM.default,
 ) -> dict:
     """Apply the settings to this process; return ``{setting: what happened}``.
 
