@@ -146,3 +146,36 @@ def test_a_realtime_process_reaches_a_tool_without_shared_memory(transport, tool
         assert said["segments"] > 0
     assert heard["segments"] > 0  # the tool keeps Fast DDS's default
     assert heard["received"] > 0
+
+
+@pytest.mark.parametrize(
+    "grouping, pins",
+    [
+        # the plant apart: on the first CPU with the recorder and the manager, which its
+        # SCHED_FIFO priority preempts; the control container alone on the last
+        ("control", {"engine_plant": "0", "recorder": "0", "speed_surface": "1"}),
+        # one real-time process: on the last CPU, the rest on the first
+        ("single", {"engine_plant": "1", "speed_surface": "1"}),
+        # six real-time processes at one priority are not pinned (module docstring of graph)
+        ("isolated", {}),
+    ],
+)
+def test_the_realtime_option_pins_the_chain_alone_on_the_last_cpu(monkeypatch, grouping, pins):
+    """Priorities as ros2_control sets them (driver 60 above the chain's 50, the rest 0), and
+    the CPUs of :func:`graph.cpu_pins` on a 2-CPU machine."""
+    from throttle_bringup import graph
+
+    monkeypatch.setattr(graph.os, "cpu_count", lambda: 2)
+    run = graph.plan("fig11_experiment_3hz", grouping=grouping, realtime=True)
+    got = run.overrides
+    assert got["engine_plant"]["realtime.priority"] == graph.DRIVER_PRIORITY == 60
+    assert got["speed_surface"]["realtime.priority"] == graph.REALTIME_PRIORITY == 50
+    assert got["recorder"]["realtime.priority"] == 0
+    cpus = {name: values.get("realtime.cpus") for name, values in got.items()}
+    if not pins:
+        assert set(cpus.values()) == {None}
+    for name, cpu in pins.items():
+        assert cpus[name] == cpu, name
+    # every node of a process has the same CPUs (a process takes its highest-priority node's)
+    for process in run.processes:
+        assert len({cpus[n] for n in process.nodes}) == 1, process.name

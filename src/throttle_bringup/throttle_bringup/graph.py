@@ -114,15 +114,37 @@ def plan(
                     ("--nodes", ",".join(members)),
                 )
             )
-    # pin the real-time processes to one CPU only where they are few (the plant and the
-    # control container): six single-node processes at one SCHED_FIFO priority on one CPU
-    # cannot be moved when one of them keeps it, and a bring-up starved that way (the
-    # fault campaign, isolated grouping)
-    fast = {
-        p.name for p in processes if any(registry.NODES[n].role in REALTIME_ROLES for n in p.nodes)
-    }
-    overrides = node_overrides(names, lockstep, bag_path, storage, realtime, pin=len(fast) <= 2)
+    pins = cpu_pins(processes, os.cpu_count() or 1) if realtime else {}
+    overrides = node_overrides(names, lockstep, bag_path, storage, realtime, pins)
     return Plan(names, processes, files, overrides, lockstep, controller)
+
+
+def cpu_pins(processes, cpus: int) -> dict:
+    """``realtime.cpus`` of each node under the realtime option ({} for no pinning).
+
+    Only where the real-time processes are at most two (the plant and the control
+    container, or one process of both): six single-node processes at one SCHED_FIFO
+    priority on one CPU cannot be moved when one of them keeps it, and a bring-up starved
+    that way (the fault campaign, isolated grouping).  The control chain runs alone on the
+    last CPU; a plant process of its own goes on the first, with the processes on the
+    default scheduler (recorder, lifecycle manager), which its priority preempts: so the
+    chain works on sample k while the plant still publishes it, and the command wakes the
+    plant on its own CPU (measured, control grouping, 20 s runs: latency median 1.5-1.6
+    against 1.6-1.7 ms with both on the last CPU, idle; 1.6-1.7 against 1.8-1.9 beside two
+    busy loops).
+    """
+    fast = [p for p in processes if any(registry.NODES[n].role in REALTIME_ROLES for n in p.nodes)]
+    if cpus < 2 or len(fast) > 2:
+        return {}
+    last, first = str(cpus - 1), "0"
+    pins = {}
+    for process in processes:
+        plant_apart = len(fast) == 2 and any(
+            registry.NODES[n].role == "plant" for n in process.nodes
+        )
+        cpu = first if process not in fast or plant_apart else last
+        pins.update(dict.fromkeys(process.nodes, cpu))
+    return pins
 
 
 def _scenario_controller(files) -> str:
@@ -135,12 +157,11 @@ def _scenario_controller(files) -> str:
 
 
 def node_overrides(
-    names, lockstep: bool, bag_path=None, storage="mcap", realtime=False, pin=True
+    names, lockstep: bool, bag_path=None, storage="mcap", realtime=False, pins=None
 ) -> dict:
     """Parameters a run sets on top of the files: timing mode, start gate, bring-up, bag, RT
-    (``pin``: the real-time processes on the last CPU, the others on the first)."""
+    (``pins``: node -> ``realtime.cpus``, :func:`cpu_pins`)."""
     out = {}
-    cpus = os.cpu_count() or 1
     for name in names:
         spec = registry.NODES[name]
         values = {"use_sim_time": bool(lockstep)}
@@ -157,8 +178,8 @@ def node_overrides(
             values["realtime.priority"] = (
                 DRIVER_PRIORITY if spec.role == "plant" else REALTIME_PRIORITY if fast else 0
             )
-            if pin and cpus >= 2:  # the control path on the last CPU, the rest on the first
-                values["realtime.cpus"] = str(cpus - 1) if fast else "0"
+            if pins and name in pins:
+                values["realtime.cpus"] = pins[name]
         out[name] = values
     return out
 
