@@ -11,7 +11,7 @@ WITH_ENV := . $(VENV)/bin/activate && . install/setup.sh &&
 SOURCES := $(shell find src -name '*.py' -o -name 'package.xml' -o -name 'setup.cfg' 2>/dev/null) \
            $(shell find config -type f 2>/dev/null)
 
-.PHONY: run test simulate figures faults attacks benchmark timing timing-long join-stall robustness calibrate montecarlo readme lint defaults clean
+.PHONY: run test simulate figures faults attacks benchmark timing timing-idle timing-long join-stall robustness calibrate montecarlo readme lint defaults clean
 
 $(VENV)/.installed: requirements.txt requirements-dev.txt
 	$(PYTHON) -m venv $(VENV)
@@ -65,6 +65,12 @@ benchmark: install/.built
 ## The timing matrix: groupings x realtime option x load, 60 s each (results/timing).
 timing: install/.built
 	$(WITH_ENV) python benchmarks/graph_timing.py
+
+## The composed groupings with the realtime option, idle and with the CPUs kept from halting
+## (SCHED_IDLE pollers), three runs each (results/timing_idle).
+timing-idle: install/.built
+	$(WITH_ENV) python benchmarks/graph_timing.py --seconds 30 --groupings control,single \
+	    --realtime on --load idle,poll --repeats 3 --no-lockstep --out results/timing_idle
 
 ## Ten minutes of the default grouping in real time, idle, no realtime option (results/timing_10min).
 timing-long: install/.built

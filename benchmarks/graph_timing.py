@@ -2,11 +2,12 @@
 """Timing of the node graph, side by side: groupings x realtime option x machine load.
 
 ``python benchmarks/graph_timing.py [--seconds 60] [--groupings isolated,control,single]
-[--realtime off,on] [--load idle,busy] [--repeats 1] [--out results/timing]``
+[--realtime off,on] [--load idle,busy,poll] [--repeats 1] [--out results/timing]``
 
 Every combination runs the README's scenario through the real graph in real
 time for ``--seconds`` (``busy``: two processes beside it keep both cores
-busy), then every grouping runs it in lock-step.  Measured, from the plant's
+busy; ``poll``: one per CPU on the SCHED_IDLE scheduler, :class:`Load`), then
+every grouping runs it in lock-step.  Measured, from the plant's
 own figures (its final ``/diagnostics``, over the whole run) and the bag:
 
 * rate and period jitter of the samples, the longest gap between two;
@@ -28,6 +29,7 @@ turn in one invocation, so they are compared on the same machine state;
 import argparse
 import json
 import multiprocessing
+import os
 import statistics
 import sys
 import tempfile
@@ -45,21 +47,34 @@ SCENARIO = "fig11_experiment_3hz"
 H = 0.012
 
 
-def _burn(stop):
+def _burn(stop, cpu=None):
+    if cpu is not None:  # ``poll``: only when nothing else wants this CPU (SCHED_IDLE)
+        os.sched_setaffinity(0, {cpu})
+        os.sched_setscheduler(0, os.SCHED_IDLE, os.sched_param(0))
     while not stop.is_set():
         sum(i * i for i in range(10000))
 
 
 class Load:
-    """``count`` busy-looping processes for the duration of a ``with`` block."""
+    """``count`` busy-looping processes for the duration of a ``with`` block.
 
-    def __init__(self, count: int):
+    ``poll``: one per CPU on the SCHED_IDLE scheduler, so no CPU halts between samples but
+    every other process runs first (what the kernel's ``idle=poll`` does; a virtual CPU that
+    halts is woken through the host, which a sample then waits for).
+    """
+
+    def __init__(self, count: int, poll: bool = False):
         self.count = count
+        self.poll = poll
 
     def __enter__(self):
         self.stop = multiprocessing.Event()
+        cpus = sorted(os.sched_getaffinity(0))
         self.procs = [
-            multiprocessing.Process(target=_burn, args=(self.stop,)) for _ in range(self.count)
+            multiprocessing.Process(
+                target=_burn, args=(self.stop, cpus[i % len(cpus)] if self.poll else None)
+            )
+            for i in range(self.count)
         ]
         for p in self.procs:
             p.start()
@@ -71,7 +86,11 @@ class Load:
             p.join()
 
 
-def realtime_run(grouping, realtime, busy, seconds, folder) -> dict:
+#: ``--load``: busy-looping processes beside the graph, and whether they poll (Load)
+LOADS = {"idle": (0, False), "busy": (2, False), "poll": (len(os.sched_getaffinity(0)), True)}
+
+
+def realtime_run(grouping, realtime, load, seconds, folder) -> dict:
     """One real-time run; its figures."""
     runner = GraphRunner(
         SCENARIO,
@@ -81,7 +100,7 @@ def realtime_run(grouping, realtime, busy, seconds, folder) -> dict:
         out=folder,
         extra_params={"engine_plant": {"duration_s": float(seconds)}},
     )
-    with Load(2 if busy else 0):
+    with Load(*LOADS[load]):
         result = runner.run(timeout_s=seconds + 120)
     data = read_bag(result.bag)
     stamps = data["engine/ground_truth"].stamp_ns
@@ -92,7 +111,7 @@ def realtime_run(grouping, realtime, busy, seconds, folder) -> dict:
     return {
         "grouping": grouping,
         "realtime": "on" if realtime else "off",
-        "load": "busy" if busy else "idle",
+        "load": load,
         "seconds": seconds,
         "ok": result.ok,
         "rate_hz": 1.0 / float(np.mean(gaps)),
@@ -180,6 +199,20 @@ def markdown(results) -> str:
             ]
         )
     lines.append(markdown_table(heads, cells))
+    if results["repeats"] > 1:
+        lines += ["", "Each run, latency median / p99 [ms]:", ""]
+        each: dict = {}
+        for r in (r for r in results["runs"] if "load" in r):
+            key = (r["grouping"], r["realtime"], r["load"])
+            each.setdefault(key, []).append(
+                f"{r['latency_median_ms']:.2f} / {r['latency_p99_ms']:.2f}"
+            )
+        lines.append(
+            markdown_table(
+                ["grouping", "realtime", "load", "runs"],
+                [[*key, ", ".join(v)] for key, v in each.items()],
+            )
+        )
     if not results["lockstep"]:
         return "\n".join(lines) + "\n"
     lines += ["", "Lock-step, the 10 s scenario:", ""]
@@ -198,12 +231,15 @@ def main(argv=None) -> int:
     parser.add_argument("--seconds", type=float, default=60.0)
     parser.add_argument("--groupings", default="isolated,control,single")
     parser.add_argument("--realtime", default="off,on")
-    parser.add_argument("--load", default="idle,busy")
+    parser.add_argument("--load", default="idle,busy", help="of " + ", ".join(LOADS))
     parser.add_argument("--repeats", type=int, default=1)
     parser.add_argument("--no-lockstep", action="store_true")
     parser.add_argument("--out", type=Path, default=Path("results") / "timing")
     args = parser.parse_args(argv)
     groupings = args.groupings.split(",")
+    unknown = set(args.load.split(",")) - set(LOADS)
+    if unknown:
+        parser.error(f"--load: unknown {', '.join(sorted(unknown))}; known: {', '.join(LOADS)}")
     rows, lock = [], []
     with tempfile.TemporaryDirectory() as tmp:
         for repeat in range(args.repeats):
@@ -218,7 +254,7 @@ def main(argv=None) -> int:
                             realtime_run(
                                 grouping,
                                 rt == "on",
-                                load == "busy",
+                                load,
                                 args.seconds,
                                 Path(tmp) / f"rt_{repeat}_{load}_{rt}_{grouping}",
                             )

@@ -64,8 +64,13 @@ _SPIN = (
     f"end = time.monotonic() + {LIFE_S}\n"
     "while time.monotonic() < end:\n"
     "    rclpy.spin_once(node, timeout_sec=0.05)\n"
-    "print(len(heard))\n"
+    "print(len(heard), flush=True)\n"
+    "node.destroy_node()\n"
+    "rclpy.try_shutdown()\n"
 )
+#: How long a joiner may take to exit after its life [s]: one left its node to the
+#: interpreter's exit and spun there for minutes (rclpy 7.1), so it is ended after this.
+EXIT_S = 10.0
 CODE = {
     "node": _SPIN.format(extra=""),
     "subscriber": _SPIN.format(
@@ -81,6 +86,16 @@ CODE = {
 #: discovery range of the processes started: the ROS default (as a shell without
 #: ROS_AUTOMATIC_DISCOVERY_RANGE has it), or the graph's own
 JOINERS = {"subnet": None, "localhost": "LOCALHOST"}
+
+
+def _heard(proc) -> int:
+    """The count a joiner printed; a joiner that does not exit in :data:`EXIT_S` is killed."""
+    try:
+        out = proc.communicate(timeout=LIFE_S + EXIT_S)[0]
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        out = proc.communicate()[0]
+    return int(out.split()[0]) if out and out.split() else 0
 
 
 def one_run(kind: str, transport: str, realtime: bool, folder: Path, joiners: str) -> dict:
@@ -111,7 +126,7 @@ def one_run(kind: str, transport: str, realtime: bool, folder: Path, joiners: st
     try:
         result = runner.run(timeout_s=SECONDS + 120, actions=[(t, start) for t in JOINS_AT])
     finally:
-        heard = [int(proc.communicate()[0] or 0) for proc in started]
+        heard = [_heard(proc) for proc in started]
         lock.close()
     data = read_bag(result.bag)
     stamps = data["engine/ground_truth"].stamp_ns

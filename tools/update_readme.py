@@ -15,6 +15,7 @@ on stderr.  No number in those blocks is typed by hand.
 | faults | ``make faults`` (``results/faults/faults.md``) |
 | attacks | ``make attacks`` (``results/attacks/attacks.md``) |
 | timing | ``make timing`` (``results/timing/timing.md``) |
+| timing-idle | ``make timing-idle`` (``results/timing_idle/timing.md``) |
 | timing-long | ``make timing-long`` (``results/timing_10min/timing.md``) |
 | join-stall | ``make join-stall`` (``results/join_stall/join_stall.md``) |
 | join-stall-off | ``make join-stall`` (``results/join_stall_off/join_stall.md``) |
@@ -55,6 +56,7 @@ SOURCES = {
     "faults": (RESULTS / "faults" / "faults.md", str.strip),
     "attacks": (RESULTS / "attacks" / "attacks.md", str.strip),
     "timing": (RESULTS / "timing" / "timing.md", str.strip),
+    "timing-idle": (RESULTS / "timing_idle" / "timing.md", str.strip),
     "timing-long": (RESULTS / "timing_10min" / "timing.md", str.strip),
     "join-stall": (RESULTS / "join_stall" / "join_stall.md", str.strip),
     "join-stall-off": (RESULTS / "join_stall_off" / "join_stall.md", str.strip),
