@@ -129,9 +129,9 @@ def cpu_pins(processes, cpus: int) -> dict:
     last CPU; a plant process of its own goes on the first, with the processes on the
     default scheduler (recorder, lifecycle manager), which its priority preempts: so the
     chain works on sample k while the plant still publishes it, and the command wakes the
-    plant on its own CPU (measured, control grouping, 20 s runs: latency median 1.5-1.6
-    against 1.6-1.7 ms with both on the last CPU, idle; 1.6-1.7 against 1.8-1.9 beside two
-    busy loops).
+    plant on its own CPU.  Measured, control grouping, paired 20 s runs against both on the
+    last CPU: latency median 1.5-1.7 against 1.6-1.9 ms beside two to four busy loops (5 of
+    5 pairs lower), 2.0-2.1 against 1.8-2.2 ms on the idle machine (3 pairs, no difference).
     """
     fast = [p for p in processes if any(registry.NODES[n].role in REALTIME_ROLES for n in p.nodes)]
     if cpus < 2 or len(fast) > 2:
