@@ -156,7 +156,7 @@ def test_a_realtime_process_reaches_a_tool_without_shared_memory(transport, tool
         ("control", {"engine_plant": "0", "recorder": "0", "speed_surface": "1"}),
         # one real-time process: on the last CPU, the rest on the first
         ("single", {"engine_plant": "1", "speed_surface": "1"}),
-        # six real-time processes at one priority are not pinned (module docstring of graph)
+        # six real-time processes at one priority are not pinned (see cpu_pins)
         ("isolated", {}),
     ],
 )
