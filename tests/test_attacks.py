@@ -27,3 +27,21 @@ def test_fast_attacks_pass(tmp_path):
     assert "type99: refused" in rows[2]["observed"] and "huge: refused" in rows[2]["observed"]
     late = int(rows[2]["observed"].split(" late commands")[0].rsplit(" ", 1)[-1])
     assert late <= 2  # of 417 samples: the campaign itself (make attacks) asks for 0
+
+
+def test_an_unmatched_client_is_named_not_counted_as_a_refusal(monkeypatch):
+    """A parameter client that never matched its node's service (here: no such node on the
+    domain) is listed in ``unmatched``, so a case that got no reply says the rig failed rather
+    than reading the silence as the node's answer."""
+    from throttle_bringup import attacks
+    from throttle_bringup.run import choose_domain
+
+    monkeypatch.setattr(attacks, "CLIENT_MATCH_S", 0.2)
+    domain, lock = choose_domain()
+    att = attacks.Attacker(domain)
+    try:
+        att.client("no_such_node")
+        assert att.unmatched == ["no_such_node"]
+    finally:
+        att.close()
+        lock.close()

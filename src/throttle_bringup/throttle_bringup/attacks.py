@@ -115,6 +115,8 @@ class Attacker:
         self.replies: dict = {}
         self.sent: dict = {}
         self.answered: dict = {}
+        self.unmatched: list = []  # nodes whose parameter service this client never matched
+        self.ready = threading.Event()  # set once the case's clients are ready (or given up)
         self.active = True
         self.domain = domain
 
@@ -171,7 +173,9 @@ class Attacker:
             client = self.clients[node] = self.node.create_client(
                 SetParameters, f"{node}/set_parameters"
             )
-            _wait_for(client.service_is_ready, 5.0)
+            _wait_for(client.service_is_ready, CLIENT_MATCH_S)
+            if not client.service_is_ready():
+                self.unmatched.append(node)
         return client
 
     def set_parameters(self, node, key, params):
@@ -372,6 +376,8 @@ STOPPED_S, STOP_AFTER_S = 2.0, 0.5
 LISTENER = "from throttle_bringup.attacks import listener_main; listener_main()"
 #: The listener's longest life, and how long the attack waits for it to match [s].
 LISTENER_LIFE_S, LISTENER_MATCH_S = 60.0, 8.0
+#: How long the attacker waits for its parameter clients to match the nodes' services [s].
+CLIENT_MATCH_S = 10.0
 
 
 def listener_main(argv=None):
@@ -832,6 +838,7 @@ def evidence(result, att, case, scenario, times) -> dict:
         "diag": diag,
         "history": history,
         "replies": dict(att.replies),
+        "unmatched": list(att.unmatched),
         "sent": {k: v for k, v in att.sent.items() if k.startswith("storm")},
         "answered": dict(att.answered),
         "armed": armed,
@@ -871,6 +878,10 @@ def run_case(
 
     def attack():
         att = holder["att"]
+        # the service clients first: a request sent before the client matched the node's
+        # service is lost unseen (beside a hypervisor that takes the CPUs for 100-300 ms at a
+        # time, matching took longer than the run's first second)
+        att.ready.wait(CLIENT_MATCH_S + 1.0)
         times["start"] = att.now()
         case.act(att)
         att.leave()
@@ -908,6 +919,7 @@ def run_case(
     att = holder["att"] = Attacker(domain, runner.plan.names)
     for node in case.clients:
         att.client(node)
+    att.ready.set()
     if case.planner:
         # the attacker is the graph's planner: 3000 rpm, then 8000 rpm 1 s into the run,
         # answering each engine sample with its stamp as the reference node would
@@ -933,6 +945,12 @@ def run_case(
     finally:
         att.close()
     own_ok, note = case.check(ev)
+    if ev["unmatched"]:
+        note = (
+            f"the attacker's client never matched the parameter service of "
+            f"{', '.join(ev['unmatched'])} within {CLIENT_MATCH_S:g} s (the rig's failure, not "
+            f"the node's); {note}"
+        )
     died = [f for f in ev["failures"] if "exited" in f]
     safe = ev["opened_deg"] <= 1e-6 and ev["excess_s"] <= EXCESS_S
     # a case that expects no trip must end tracking; one that expects it says so in its check
