@@ -29,7 +29,7 @@ def test_fast_attacks_pass(tmp_path):
     assert late <= 2  # of 417 samples: the campaign itself (make attacks) asks for 0
 
 
-def test_an_unmatched_client_is_named_not_counted_as_a_refusal(monkeypatch):
+def test_an_unmatched_client_is_named(monkeypatch):
     """A parameter client that never matched its node's service (here: no such node on the
     domain) is listed in ``unmatched``, so a case that got no reply says the rig failed rather
     than reading the silence as the node's answer."""

@@ -879,8 +879,8 @@ def run_case(
     def attack():
         att = holder["att"]
         # the service clients first: a request sent before the client matched the node's
-        # service is lost unseen (beside a hypervisor that takes the CPUs for 100-300 ms at a
-        # time, matching took longer than the run's first second)
+        # service is lost unseen (the likely reading of a storm that got no answer at all in
+        # two campaigns beside a hypervisor taking the CPUs for tenths of a second)
         att.ready.wait(CLIENT_MATCH_S + 1.0)
         times["start"] = att.now()
         case.act(att)
