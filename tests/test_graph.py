@@ -256,11 +256,16 @@ def test_a_frozen_recorder_slows_lockstep_and_loses_nothing(tmp_path, waited):
     for attempt in range(2):
         folder = tmp_path / f"attempt{attempt}"
         result, data, log, verdict = _run_with_a_frozen_recorder(folder, waited)
+        if not waited:
+            # (the bag ends at the freeze, 0.3 s in: the plant's diagnostics in it may predate
+            # its first latency figures, so none of them is read here)
+            break
         plant = diagnostics_summary(data)["engine_plant"]
         blocked_in_dds = (
-            int(plant.get("recorder_waits", 0)) == 0 and float(plant["latency_max_ms"]) >= 900.0
+            int(plant.get("recorder_waits", 0)) == 0
+            and float(plant.get("latency_max_ms", "nan")) >= 900.0
         )
-        if not (waited and blocked_in_dds):
+        if not blocked_in_dds:
             break
         # The SIGSTOP caught the recorder inside Fast DDS's shared-memory transport: the
         # plant's next write to it then blocks (about 1 s, Fast DDS's own wait) and no sample
