@@ -193,7 +193,11 @@ def run(classes, args=None) -> int:
             node.destroy_node()
         if executor is not None:
             executor.shutdown(timeout_sec=1.0)
+        executor = None  # (the EventsExecutor's C++ half is released here, not at exit)
         rclpy.try_shutdown()
+        # the context's DDS participant is deleted now (other participants are told it left)
+        # rather than by the interpreter's finalization, after which nothing runs: see _exit
+        rclpy.get_default_context().destroy()
         # stopping already: a later SIGINT/SIGTERM (ros2 launch forwards the Ctrl-C that the
         # terminal also sent) must not kill the exit half-way.  Ignored, not handled: Python
         # resets its own handlers to the default (death) while it finalizes, not SIG_IGN
@@ -202,9 +206,26 @@ def run(classes, args=None) -> int:
     return code
 
 
+def _exit(code: int):
+    """Leave the process with ``code`` once :func:`run` has closed everything it opened (files,
+    nodes, executor, context): flush Python's streams, then ``os._exit``.
+
+    Not ``sys.exit``: the interpreter's finalization and the C++ static destructors after it
+    (rclpy, rcl, Fast DDS) have nothing of ours left to close, and a crash in them turned a
+    clean run into a failure: a plant that had logged "run complete" exited with SIGSEGV
+    (status -11) once in a CI run, with no Python traceback although the EventsExecutor
+    enables faulthandler, so past the point where the interpreter runs Python."""
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):
+            pass
+    os._exit(code)
+
+
 def main(cls, args=None):
     """``main`` of a single-node executable."""
-    sys.exit(run([cls], args))
+    _exit(run([cls], args))
 
 
 def container_main(args=None):
@@ -226,4 +247,4 @@ def container_main(args=None):
             file=sys.stderr,
         )
         sys.exit(2)
-    sys.exit(run([node_class(n) for n in names], argv))
+    _exit(run([node_class(n) for n in names], argv))
