@@ -16,6 +16,13 @@
 
   maxInitialPeersRange: discovery announcements go to the ports of the first 32 participants
   of 127.0.0.1 (Fast DDS's default is 4, too few for a graph and its tools on one host).
+
+  heartbeatPeriod of every writer 0.1 s (Fast DDS's default is 3 s): a reliable reader that
+  lost a datagram (a busy recorder's full socket buffer) asks for it again when the writer's
+  next heartbeat comes; with the default that repair took up to 3 s, longer than a lock-step
+  run's last second, and the writers at exit (which wait for their readers' acknowledgements,
+  throttle_nodes.process.wait_for_acks) went with the tail of the run.  Ten heartbeats a
+  second of each writer are a few hundred small datagrams a second for the whole graph.
 -->
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <transport_descriptors>
@@ -40,4 +47,9 @@
       <userTransports><transport_id>loopback_udp</transport_id></userTransports>
     </rtps>
   </participant>
+  <data_writer profile_name="throttle_writer" is_default_profile="true">
+    <times>
+      <heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod>
+    </times>
+  </data_writer>
 </profiles>

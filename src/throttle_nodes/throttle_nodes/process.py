@@ -4,7 +4,8 @@
 the real-time settings (:mod:`.realtime`) of the highest-priority node, spins
 them on one EventsExecutor until SIGINT/SIGTERM or until a node says it has
 finished (the plant at the end of a scenario), then closes them in order
-(files first, then the nodes, then the context).  Signals are handled here,
+(files first, then the nodes, the executor, the context) and leaves with
+``os._exit`` (:func:`_exit`).  Signals are handled here,
 not by rclpy: a second signal while stopping is ignored, so repeated Ctrl-C
 never interrupts the close with a traceback.  A configuration error exits
 with status 2 and one line.
@@ -27,6 +28,7 @@ import sys
 import time
 
 import rclpy
+from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
@@ -117,6 +119,10 @@ def realtime_settings(classes, files) -> tuple:
 #: quiet that ends it early (the graph has stopped).
 DRAIN_MAX_S = 0.5
 DRAIN_QUIET_S = 0.1
+#: At exit, how long a process waits in all for its subscribers to acknowledge what its
+#: writers sent (:func:`wait_for_acks`): above two heartbeat periods of the DDS profile (0.1 s)
+#: and a busy recorder's lag, below the runner's stop timeout (10 s)
+ACK_WAIT_S = 2.0
 
 
 def drain(executor, nodes):
@@ -136,6 +142,30 @@ def drain(executor, nodes):
             last, quiet_since = progress, time.monotonic()
         elif time.monotonic() - quiet_since >= DRAIN_QUIET_S:
             return
+
+
+def wait_for_acks(nodes, budget_s: float = ACK_WAIT_S) -> bool:
+    """Before the writers go: wait until every reliable subscriber has acknowledged what the
+    nodes' writers sent, ``budget_s`` at most in all; True if all were acknowledged in time.
+
+    A writer deleted with samples its readers have not acknowledged takes them along: a
+    recorder that ran behind on a busy machine, or one whose datagram was lost and awaits its
+    repair, then misses the tail of the run (seen: the last 58 of 167 samples of the control
+    chain's topics, beside two busy loops).  A reader that never answers (frozen, gone) costs
+    the budget once, not per writer."""
+    deadline = time.monotonic() + budget_s
+    for node in nodes:
+        for pub in list(node.publishers):
+            left = deadline - time.monotonic()
+            if left <= 0:
+                return False
+            try:
+                acked = pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9)))
+            except Exception:  # noqa: BLE001 - a writer the node already destroyed
+                continue
+            if not acked:
+                return False
+    return True
 
 
 def run(classes, args=None) -> int:
@@ -187,6 +217,8 @@ def run(classes, args=None) -> int:
     finally:
         for node in nodes:
             node.on_exit()
+        if rclpy.ok():
+            wait_for_acks(nodes)
         for node in nodes:
             if executor is not None:
                 executor.remove_node(node)
