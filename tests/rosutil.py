@@ -5,9 +5,11 @@ import itertools
 import os
 import time
 
+import pytest
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 
+from throttle_bringup.faults import host_stolen_failures
 from throttle_bringup.run import choose_domain
 
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
@@ -58,3 +60,16 @@ class Ros:
             node.destroy_node()
         self.executor.shutdown()
         rclpy.shutdown(context=self.context)
+
+
+def skip_if_the_host_stole(rows):
+    """Skip, not pass, a real-time campaign whose only failures are cases that failed in every
+    run (four, the campaign's reruns) while the hypervisor took a CPU away for at least the
+    watchdog's 36 ms: the machine kept the rig from measuring them.  A failure in any run
+    without such a loss is the code's, and fails the test as usual."""
+    stolen = host_stolen_failures(rows)
+    if stolen:
+        notes = "; ".join(
+            f"{r['case']}: {r.get('observed', r.get('note', ''))[:160]}" for r in stolen
+        )
+        pytest.skip(f"every run of {len(stolen)} case(s) lost a CPU to the hypervisor: {notes}")

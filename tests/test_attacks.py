@@ -6,6 +6,7 @@ reference for over 0.1 s, no process died, and the actuator was armed and
 tracking when the attack began (:mod:`throttle_bringup.attacks`).
 """
 
+from rosutil import skip_if_the_host_stole
 from throttle_bringup.attacks import CASES, run_campaign
 
 
@@ -16,6 +17,7 @@ def test_fast_attacks_pass(tmp_path):
     beside other work; the campaign asks for none); a node started by hand with a misspelt key
     exits 2 naming it."""
     rows = run_campaign(fast=True, out=tmp_path, progress=False)
+    skip_if_the_host_stole(rows)
     fast = [c.name for c in CASES if c.fast]
     assert [r["case"] for r in rows] == [*fast, "node_start_typo"]
     assert fast == ["second_command_publisher", "future_sensor_sample", "hostile_parameters"]

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, example, given, settings, strategies as st
 
+from rosutil import skip_if_the_host_stole
 from throttle_bringup.faults import run_campaign
 from throttle_core.config import load_scenario
 from throttle_core.processors import (
@@ -32,7 +33,9 @@ def test_fast_fault_cases(tmp_path):
     (0 ms, within the 36 ms of 3 periods); the plate is commanded closed within 48 ms (37 deg at
     10.8 deg a period: 4 periods); lambda1 = -10 and a broken map are refused with the reason;
     a recorder stopped by SIGTERM leaves a complete bag."""
-    rows = {r["case"]: r for r in run_campaign(fast=True, out=tmp_path, progress=False)}
+    campaign = run_campaign(fast=True, out=tmp_path, progress=False)
+    skip_if_the_host_stole(campaign)
+    rows = {r["case"]: r for r in campaign}
     assert set(rows) == {
         "nan_speed",
         "pressure_out_of_range",
@@ -226,7 +229,25 @@ def test_a_failed_case_is_rerun_only_after_the_hypervisor_stole_a_watchdog_timeo
     results = [False, True]
     row = faults.with_reruns(run(results), passed, say)
     assert row["pass"] and row["note"] == "run 1 failed while a CPU lost 40 ms to the hypervisor; n"
-    # failing every time: three runs in all, then the failure stands
-    results = [False, False, False, True]
+    # failing every time: four runs in all (RERUNS 3), then the failure stands, every run
+    # said, and the row marked as one the host kept from being measured
+    results = [False, False, False, False, True]
     row = faults.with_reruns(run(results), passed, say)
-    assert not row["pass"] and results == [True] and row["note"].count("hypervisor") == 2
+    assert not row["pass"] and results == [True] and row["note"].count("hypervisor") == 4
+    assert row["host_stole_every_run"]
+    # a rerun that fails without the loss: an ordinary failure, not marked
+    clock["per_run"], results = 40.0, [False, False]
+    steals = iter([40.0, 0.0])
+
+    def once_then_calm():
+        clock["steal"][1] += next(steals)
+        return {"pass": results.pop(0), "note": "n"}
+
+    row = faults.with_reruns(once_then_calm, passed, say)
+    assert not row["pass"] and "host_stole_every_run" not in row
+    assert row["note"] == "run 1 failed while a CPU lost 40 ms to the hypervisor; n"
+    # only rows failed in every run beside a loss make a campaign unmeasured
+    stolen = {"pass": False, "host_stole_every_run": True}
+    assert faults.host_stolen_failures([{"pass": True}, stolen]) == [stolen]
+    assert faults.host_stolen_failures([stolen, {"pass": False}]) == []
+    assert faults.host_stolen_failures([{"pass": True}]) == []

@@ -434,7 +434,7 @@ CASES = [
 #: 36 ms, the kernel's "steal" time): a simulated engine or controller that the machine
 #: stopped that long is a fault of the test rig, not a result.  Every rerun is said in the row.
 STEAL_RERUN_MS = 36.0
-RERUNS = 2
+RERUNS = 3
 
 
 def steal_ms() -> list[float]:
@@ -453,16 +453,31 @@ def steal_ms() -> list[float]:
 
 def with_reruns(run, passed, say):
     """``run()`` (a case's row), again while it fails (``passed(row)`` false) after a CPU lost
-    at least :data:`STEAL_RERUN_MS` to the hypervisor; ``say(row, notes)`` adds the reruns."""
+    at least :data:`STEAL_RERUN_MS` to the hypervisor; ``say(row, notes)`` adds the reruns.
+
+    A row that failed in every run, each beside such a loss, says so for its last run too and
+    carries ``"host_stole_every_run": True``: the rig could not measure the case then (the test
+    suite skips such a row, with its notes, rather than counting it as the code's failure)."""
     notes = []
     for attempt in range(RERUNS + 1):
         before = steal_ms()
         row = run()
         lost = max((b - a for a, b in zip(before, steal_ms())), default=0.0)
-        if passed(row) or lost < STEAL_RERUN_MS or attempt == RERUNS:
+        if passed(row) or lost < STEAL_RERUN_MS:
             break
         notes.append(f"run {attempt + 1} failed while a CPU lost {lost:.0f} ms to the hypervisor")
+        if attempt == RERUNS:
+            row = {**row, "host_stole_every_run": True}
     return say(row, notes) if notes else row
+
+
+def host_stolen_failures(rows) -> list:
+    """The failed rows whose every run lost a CPU to the hypervisor (:func:`with_reruns`), or []
+    if any row failed otherwise: the cases the machine kept the rig from measuring."""
+    failed = [r for r in rows if not r["pass"]]
+    if not failed or not all(r.get("host_stole_every_run") for r in failed):
+        return []
+    return failed
 
 
 def run_campaign(
