@@ -11,7 +11,7 @@ WITH_ENV := . $(VENV)/bin/activate && . install/setup.sh &&
 SOURCES := $(shell find src -name '*.py' -o -name 'package.xml' -o -name 'setup.cfg' 2>/dev/null) \
            $(shell find config -type f 2>/dev/null)
 
-.PHONY: run test simulate figures faults attacks benchmark timing timing-idle timing-long join-stall robustness calibrate montecarlo readme lint defaults clean
+.PHONY: run test simulate figures faults attacks benchmark timing timing-idle timing-long join-stall heap-reserve robustness calibrate montecarlo readme lint defaults clean
 
 $(VENV)/.installed: requirements.txt requirements-dev.txt
 	$(PYTHON) -m venv $(VENV)
@@ -56,6 +56,10 @@ faults: install/.built
 attacks: install/.built
 	$(WITH_ENV) python -m throttle_bringup.attacks --markdown results/attacks/attacks.md \
 	    --json results/attacks/attacks.json
+
+## rclpy's take of an 8 MB request with and without the realtime option's heap reserve.
+heap-reserve: install/.built
+	$(WITH_ENV) python benchmarks/heap_reserve.py --out results/heap_reserve
 
 ## Accuracy of every controller, the graph's timing, offline speed (results/benchmarks).
 benchmark: install/.built

@@ -179,3 +179,38 @@ def test_the_realtime_option_pins_the_chain_alone_on_the_last_cpu(monkeypatch, g
     # every node of a process has the same CPUs (a process takes its highest-priority node's)
     for process in run.processes:
         assert len({cpus[n] for n in process.nodes}) == 1, process.name
+
+
+_FAULTS = """
+import resource, sys
+from throttle_nodes import realtime
+said = realtime.keep_heap(int(sys.argv[1])) if sys.argv[1] != "0" else "none"
+before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+block = bytearray(16 << 20)   # 16 MiB, zero-filled: every page written once
+block[::4096] = b"x" * (len(block) // 4096)
+print(resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before, said)
+"""
+
+
+def test_the_heap_reserve_leaves_a_large_message_no_page_to_fault_in():
+    """What ``realtime.lock_memory`` adds to mlockall (:func:`realtime.keep_heap`).
+
+    A fresh 16 MiB block is 16 MiB / 4 KiB = 4096 pages: without the reserve each is
+    faulted in when first written (at least 4096 minor faults).  After 64 MiB of heap has
+    been prefaulted and kept (no trim, no mmap for large blocks), the block is carved from
+    present pages: no fault per page (allowing 100 for the interpreter's own small
+    allocations).  Counted, not timed (the time this saves: ``benchmarks/heap_reserve.py``).
+    """
+    counts = {}
+    for reserve in (0, realtime.HEAP_RESERVE_MB):
+        out = subprocess.run(
+            [sys.executable, "-c", _FAULTS, str(reserve)],
+            capture_output=True,
+            text=True,
+            check=True,
+        )
+        faults, said = out.stdout.split(" ", 1)
+        counts[reserve] = int(faults)
+    assert counts[0] >= 4096, counts
+    assert counts[realtime.HEAP_RESERVE_MB] < 100, (counts, said)
+    assert "prefaulted and kept" in said

@@ -21,6 +21,7 @@ on stderr.  No number in those blocks is typed by hand.
 | join-stall-off | ``make join-stall`` (``results/join_stall_off/join_stall.md``) |
 | benchmarks | ``make benchmark`` (``results/benchmarks/benchmarks.md``) |
 | wire | ``make benchmark`` (``results/wire/wire.md``, ``benchmarks/wire.py``) |
+| heap-reserve | ``make heap-reserve`` (``results/heap_reserve/heap_reserve.md``) |
 | start-stop | ``python tools/start_stop.py --out results/start_stop.txt`` (a ROS install) |
 
 Usage: ``python tools/update_readme.py`` (``make readme``).
@@ -62,6 +63,7 @@ SOURCES = {
     "join-stall-off": (RESULTS / "join_stall_off" / "join_stall.md", str.strip),
     "benchmarks": (RESULTS / "benchmarks" / "benchmarks.md", _benchmarks),
     "wire": (RESULTS / "wire" / "wire.md", str.strip),
+    "heap-reserve": (RESULTS / "heap_reserve" / "heap_reserve.md", str.strip),
     "start-stop": (RESULTS / "start_stop.txt", _code),
 }
 

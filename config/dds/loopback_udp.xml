@@ -17,6 +17,13 @@
   maxInitialPeersRange: discovery announcements go to the ports of the first 32 participants
   of 127.0.0.1 (Fast DDS's default is 4, too few for a graph and its tools on one host).
 
+  receiveBufferSize 4 MiB (the kernel's default is 208 KiB; the kernel caps it at
+  net.core.rmem_max, and Fast DDS then takes the largest size it may): an 8 MB request sent to
+  a node (the attack campaign's huge_parameter_array) arrives as about 130 datagrams of 64 KB
+  at once, and with the default buffer the kernel dropped hundreds of datagrams of every
+  run (its UDP RcvbufErrors), among them other writers' samples to the same port, which wait
+  for a repair.  With 4 MiB, a few dozen.
+
   heartbeatPeriod of every writer 0.1 s (Fast DDS's default is 3 s): a reliable reader that
   lost a datagram (a busy recorder's full socket buffer) asks for it again when the writer's
   next heartbeat comes; with the default that repair took up to 3 s, longer than a lock-step
@@ -31,6 +38,7 @@
       <type>UDPv4</type>
       <interfaceWhiteList><address>127.0.0.1</address></interfaceWhiteList>
       <maxInitialPeersRange>32</maxInitialPeersRange>
+      <receiveBufferSize>4194304</receiveBufferSize>
     </transport_descriptor>
   </transport_descriptors>
   <participant profile_name="throttle_loopback_udp" is_default_profile="true">

@@ -189,7 +189,8 @@ RT_LOCK = Param(
     "realtime.lock_memory",
     True,
     "With a priority set: lock the process's memory "
-    "(mlockall) so no page fault stalls the sample path",
+    "(mlockall) and prefault a heap reserve that is kept (no trim, no mmap), "
+    "so no page fault stalls the sample path",
     read_only=True,
 )
 RT_SHM = Param(

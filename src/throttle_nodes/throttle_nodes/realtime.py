@@ -40,6 +40,13 @@ from throttle_core.config import config_dir
 from throttle_core.schemas import RT_CPUS, RT_LOCK, RT_SHM
 
 MCL_CURRENT, MCL_FUTURE = 1, 2
+#: glibc's mallopt parameters (malloc.h): the heap's trim threshold, the most mmap'd chunks.
+M_TRIM_THRESHOLD, M_MMAP_MAX = -1, -4
+#: Heap prefaulted and kept when memory is locked [MiB]: a large message's take (the C
+#: message, the bytes and the Python array of an 8 MB parameter request: about 3 x 8 MB)
+#: then reuses locked pages instead of faulting fresh ones in, with the GIL held and the whole
+#: process waiting (what that saves: benchmarks/heap_reserve.py, the README's Timing).
+HEAP_RESERVE_MB = 64
 
 
 def libc():
@@ -136,11 +143,34 @@ def apply(
             report["cpus"] = f"pinned to {sorted(wanted)}"
     if lock_memory:
         if libc().mlockall(MCL_CURRENT | MCL_FUTURE) == 0:
-            report["memory"] = "locked (mlockall)"
+            report["memory"] = "locked (mlockall); " + keep_heap(HEAP_RESERVE_MB)
         else:
             report["memory"] = f"not locked: {os.strerror(ctypes.get_errno())} (RLIMIT_MEMLOCK?)"
     report["transport"] = choose_transport(not udp)
     return report
+
+
+def keep_heap(reserve_mb: int) -> str:
+    """With memory locked: keep what the heap frees, serve large blocks from it, prefault it.
+
+    The real-time Linux convention for locked memory (mlockall(2), mallopt(3)): freed memory is
+    never returned to the kernel (``M_TRIM_THRESHOLD`` off) and large blocks come from the heap,
+    not from fresh mappings (``M_MMAP_MAX`` 0), so after ``reserve_mb`` MiB is allocated, touched
+    and freed once, an allocation of that order finds locked, present pages.
+    """
+    c = libc()
+    c.malloc.restype = ctypes.c_void_p
+    c.malloc.argtypes = [ctypes.c_size_t]
+    c.free.argtypes = [ctypes.c_void_p]
+    if not (c.mallopt(M_TRIM_THRESHOLD, -1) and c.mallopt(M_MMAP_MAX, 0)):
+        return "heap reserve not applied: mallopt refused"
+    size = reserve_mb << 20
+    block = c.malloc(size)
+    if not block:
+        return f"heap reserve not applied: {reserve_mb} MiB not available"
+    ctypes.memset(block, 0, size)
+    c.free(block)
+    return f"{reserve_mb} MiB of heap prefaulted and kept (mallopt: no trim, no mmap)"
 
 
 def available() -> bool:
