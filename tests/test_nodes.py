@@ -1,6 +1,7 @@
 """Node tests: messages into one node, its output asserted (in-process, private DDS domain)."""
 
 import math
+import time
 
 import pytest
 from lifecycle_msgs.msg import State, Transition
@@ -270,6 +271,23 @@ def test_parameter_changes_are_rate_limited(ros):
     accepted = sum(r.successful for r in results)
     assert 20 <= accepted <= 22
     assert "too many" in results[-1].reason
+
+
+def test_a_burst_of_parameter_changes_is_logged_once_a_second(ros, monkeypatch):
+    """Each accepted change is applied, but logged at most once a second, and the decision is
+    taken before rclpy's logger is called (which looks the caller's source file up on every
+    call, throttled or not).  The burst of 20 the rate limit lets through, within a second:
+    20 changes applied, one log line."""
+    node = ros.add(SpeedSurfaceNode(context=ros.context))
+    calls = []
+    logger = node.get_logger()
+    monkeypatch.setattr(node, "get_logger", lambda: calls.append(1) or logger)
+    start = time.monotonic()
+    for i in range(20):
+        assert node.set_parameters([Parameter("lambda1", value=10.0 + i)])[0].successful
+    assert time.monotonic() - start < 1.0  # the burst fits in the once-a-second window
+    assert node.params["lambda1"] == 29.0  # the last of 10 + 0 ... 10 + 19
+    assert len(calls) == 1
 
 
 def test_parameter_services_serve_a_bounded_number_of_requests(ros):

@@ -394,7 +394,7 @@ class NodeBase:
             merged = self.schema.validate(own, base=self.params)
             self.check_parameters(merged, set(own))
         except (ParameterError, ValueError) as exc:
-            self.get_logger().warning(f"refused parameter change: {exc}", throttle_duration_sec=1.0)
+            self.log_once_a_second("parameters refused", f"refused parameter change: {exc}")
             return SetParametersResult(successful=False, reason=str(exc))
         self._pending_params = (merged, set(own))
         return SetParametersResult(successful=True)
@@ -407,9 +407,10 @@ class NodeBase:
         merged, changed = pending
         self.params = merged
         self.apply_parameters(merged, changed)
-        self.get_logger().info(
+        self.log_once_a_second(
+            "parameters changed",
             "parameters changed: " + ", ".join(f"{k}={merged[k]}" for k in sorted(changed)),
-            throttle_duration_sec=1.0,
+            "info",
         )
 
     def check_parameters(self, params: dict, changed: set):
@@ -473,18 +474,21 @@ class NodeBase:
         """Count a refused message (logged at most once a second)."""
         key = f"{topic}: {why.split(':')[0]}"
         self.refused[key] = self.refused.get(key, 0) + 1
-        self.warn_once_a_second(key, f"refused a message on {topic}: {why}")
+        self.log_once_a_second(key, f"refused a message on {topic}: {why}")
 
-    def warn_once_a_second(self, key: str, text: str):
-        """A warning at most once a second per ``key``, decided before any logging work.
+    def log_once_a_second(self, key: str, text: str, level: str = "warning"):
+        """Log ``text`` at ``level`` at most once a second per ``key``, decided before any
+        logging work.
 
         (rclpy's ``throttle_duration_sec`` inspects the caller's frame on every
-        call, about 1 ms, before it decides not to log: too dear under a flood.)
+        call, with file-system lookups, before it decides not to log: 1.6 ms of
+        the 2.1 ms an accepted parameter change cost (profiled), too dear under
+        a flood or a storm of requests.)
         """
         now = time.monotonic()
         if now - self._warned.get(key, -1e9) >= 1.0:
             self._warned[key] = now
-            self.get_logger().warning(text)
+            getattr(self.get_logger(), level)(text)
 
     def stamp_gate(self) -> StampGate:
         """The gate of one input: future stamps always, stale ones in real time."""

@@ -291,7 +291,7 @@ class EnginePlantNode(NodeBase, LifecycleNode):
         )
         why = self.core.offer(stamp, values["plate_rad"], now)
         if why:  # counted by the driver (diagnostics: refused.command)
-            self.warn_once_a_second(f"command: {why}", f"refused a throttle command: {why}")
+            self.log_once_a_second(f"command: {why}", f"refused a throttle command: {why}")
             return
         if stamp == self._sample_stamp and not self._answered:
             self._answered = True
@@ -371,10 +371,11 @@ class EnginePlantNode(NodeBase, LifecycleNode):
         if self._answered:
             return
         if time.monotonic() - self._sample_wall > self.params["lockstep_timeout_s"]:
-            self.get_logger().error(
+            self.log_once_a_second(
+                "lockstep timeout",
                 f"no throttle command for sample {self.k} within "
                 f"{self.params['lockstep_timeout_s']:.2f} s",
-                throttle_duration_sec=1.0,
+                "error",
             )
             self._advance()
 
