@@ -20,9 +20,9 @@
   receiveBufferSize 4 MiB (the kernel's default is 208 KiB; the kernel caps it at
   net.core.rmem_max, and Fast DDS then takes the largest size it may): an 8 MB request sent to
   a node (the attack campaign's huge_parameter_array) arrives as about 130 datagrams of 64 KB
-  at once, and with the default buffer the kernel dropped hundreds of datagrams of every
-  run (its UDP RcvbufErrors), among them other writers' samples to the same port, which wait
-  for a repair.  With 4 MiB, a few dozen.
+  at once, and with the default buffer the kernel dropped 119-1082 datagrams in each of four
+  runs of that case (its UDP RcvbufErrors), among them other writers' samples to the same
+  port, which wait for a repair; with 4 MiB, 12-298 in each of three.
 
   heartbeatPeriod of every writer 0.1 s (Fast DDS's default is 3 s): a reliable reader that
   lost a datagram (a busy recorder's full socket buffer) asks for it again when the writer's

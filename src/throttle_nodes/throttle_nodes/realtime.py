@@ -45,7 +45,7 @@ M_TRIM_THRESHOLD, M_MMAP_MAX = -1, -4
 #: Heap prefaulted and kept when memory is locked [MiB]: a large message's take (the C
 #: message, the bytes and the Python array of an 8 MB parameter request: about 3 x 8 MB)
 #: then reuses locked pages instead of faulting fresh ones in, with the GIL held and the whole
-#: process waiting (what that saves: benchmarks/heap_reserve.py, the README's Timing).
+#: process waiting (what that saves: benchmarks/heap_reserve.py, the README's Safety).
 HEAP_RESERVE_MB = 64
 
 
