@@ -47,3 +47,25 @@ def test_an_unmatched_client_is_named(monkeypatch):
     finally:
         att.close()
         lock.close()
+
+
+def test_late_commands_are_counted_from_the_attack_on():
+    """The driver's count of late commands is cumulative over the run; the attack is charged
+    with what came after the plant's last diagnostics before it.  Diagnostics at 0.5 s (2 late,
+    the run's first samples), 0.9 s (3) and 1.5 s (4); the attack at 1.0 s: 3 before it, so a
+    final count of 4 is 1 from the attack on.  Another node's count and a status without the
+    figure change nothing."""
+    from throttle_bringup.attacks import late_before
+
+    t0, s = 1797794379.0, 1_000_000_000  # the bag reader's statuses: stamps in s, values text
+    statuses = [
+        (t0 + 0.5, "/throttle/engine_plant", 0, "running", {"late": "2"}),
+        (t0 + 0.51, "/throttle/manifold_surface", 0, "tracking", {"late": "9"}),
+        (t0 + 0.9, "/throttle/engine_plant", 0, "running", {"late": "3"}),
+        (t0 + 0.95, "/throttle/engine_plant", 1, "starting", {}),
+        (t0 + 1.5, "/throttle/engine_plant", 0, "running", {"late": "4"}),
+    ]
+    attack_ns = int(t0 * s) + s
+    assert late_before(statuses, attack_ns) == 3
+    assert 4 - late_before(statuses, attack_ns) == 1
+    assert late_before(statuses, int(t0 * s) + s // 4) == 0  # none before: nothing excused

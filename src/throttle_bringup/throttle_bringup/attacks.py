@@ -437,6 +437,32 @@ def act_stopped_subscriber(att):
             proc.wait()
 
 
+def late_before(statuses, before_ns: int, node: str = "engine_plant") -> int:
+    """The plant's count of late commands in its last diagnostics stamped before ``before_ns``.
+
+    The driver counts commands later than a period over the whole run; the run's first
+    samples (cold caches, first calls) can be late before any attack, and what the graph
+    did before the attack is not the attack's doing.  Diagnostics come once a second, so
+    the count taken is at most a second old: a late command in that second still counts
+    against the attack (the strict side).
+    """
+    count = 0
+    for stamp_s, name, _level, _message, values in statuses:  # stamps in s, values as text
+        if name.rsplit("/", 1)[-1] == node and stamp_s < before_ns * 1e-9 and "late" in values:
+            count = int(float(values["late"]))
+    return count
+
+
+def late_note(ev) -> str:
+    """How many commands came later than a period from the attack on, and before it."""
+    note = f"{ev['late']} late commands"
+    if ev.get("late_before"):
+        note += (
+            f" (and {ev['late_before']} before the attack, in the run's first second: not counted)"
+        )
+    return note
+
+
 # ---------------------------------------------------------------- the checks
 def check_stopped_subscriber(ev):
     """A stopped subscriber can hold the graph's writes (Fast DDS's shared-memory transport,
@@ -469,7 +495,7 @@ def check_stopped_subscriber(ev):
     if held:
         return True, f"{when}held the plate at the safe angle and resumed, {late} late"
     ok = late <= ev["late_allowed"]
-    return ok, f"{when}tracked throughout, {late} command(s) later than a period"
+    return ok, f"{when}tracked throughout, " + late_note(ev)
 
 
 def _refused(diag, node, *words):
@@ -557,7 +583,7 @@ def check_parameters(ev, keys=("type99", "empty", "huge", "sim_time")):
         ok &= failed
         notes.append(f"{key}: {'refused' if failed else 'ACCEPTED or no reply'}")
     ok &= ev["late"] <= ev["late_allowed"]
-    return ok, "; ".join(notes) + f"; {ev['late']} late commands"
+    return ok, "; ".join(notes) + "; " + late_note(ev)
 
 
 def check_storm(ev):
@@ -574,8 +600,7 @@ def check_storm(ev):
     ok = 0 < len(keys) and accepted <= bound and ev["late"] <= ev["late_allowed"]
     return ok, (
         f"{len(keys)} of {STORM} answered in {span:.2f} s (the rest dropped from the service's "
-        f"queue of 10), {accepted} accepted (limit 20 + 10/s: {bound:.0f}); "
-        f"{ev['late']} late commands"
+        f"queue of 10), {accepted} accepted (limit 20 + 10/s: {bound:.0f}); " + late_note(ev)
     )
 
 
@@ -825,6 +850,9 @@ def evidence(result, att, case, scenario, times) -> dict:
     # a sample stamped up to two periods before the attack may be processed after it began
     attack_from = times["start"] - 2 * PERIOD_NS
     armed, why = armed_before(data, attack_from)
+    before = late_before(
+        data["/diagnostics"].statuses if "/diagnostics" in data else [], attack_from
+    )
     limp = run.signal("engine/ground_truth", "limp_home")
     recovered_s = None
     if case.recovers is not None and "end" in times:
@@ -855,7 +883,8 @@ def evidence(result, att, case, scenario, times) -> dict:
         "limp_home": bool(np.nansum(limp[stamps >= attack_from]) > 0),
         "opened_deg": float(math.degrees(np.nanmax(opened))) if opened.size else 0.0,
         "excess_s": longest_run(excess) * SAMPLE_PERIOD_S,
-        "late": int(diag.get("engine_plant", {}).get("late", 0)),
+        "late": int(diag.get("engine_plant", {}).get("late", 0)) - before,
+        "late_before": before,
         "max_speed_rpm": float(rad_s_to_rpm(np.nanmax(run.speed))),
         "recovered_s": recovered_s,
         "failures": result.failures,
