@@ -44,11 +44,10 @@ def child(setting: str, takes: int, mb: int) -> dict:
 
     applied = "nothing locked"
     if setting != "plain":
-        if realtime.libc().mlockall(realtime.MCL_CURRENT | realtime.MCL_FUTURE) != 0:
-            return {"error": "mlockall refused (RLIMIT_MEMLOCK? not root?)"}
-        applied = "mlockall"
-        if setting == "reserve":
-            applied += "; " + realtime.keep_heap(realtime.HEAP_RESERVE_MB)
+        # what realtime.lock_memory applies (``locked``: without the reserve)
+        locked, applied = realtime.lock(realtime.HEAP_RESERVE_MB if setting == "reserve" else 0)
+        if not locked:
+            return {"error": applied}
     import rclpy
     from rcl_interfaces.srv import SetParameters
 

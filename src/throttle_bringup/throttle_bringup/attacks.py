@@ -816,9 +816,8 @@ def evidence(result, att, case, scenario, times) -> dict:
     diag = diagnostics_summary(data)
     history: dict = {}
     alarms: list = []  # (stamp, node, message) of every WARN or worse, in order
-    for stamp, name, level, message, _values in (
-        data["/diagnostics"].statuses if "/diagnostics" in data else []
-    ):
+    statuses = data["/diagnostics"].statuses if "/diagnostics" in data else []
+    for stamp, name, level, message, _values in statuses:
         node = name.rsplit("/", 1)[-1]
         history.setdefault(node, set()).add(message)
         if level >= 1 and not any(m == message for _s, n, m in alarms if n == node):
@@ -850,9 +849,7 @@ def evidence(result, att, case, scenario, times) -> dict:
     # a sample stamped up to two periods before the attack may be processed after it began
     attack_from = times["start"] - 2 * PERIOD_NS
     armed, why = armed_before(data, attack_from)
-    before = late_before(
-        data["/diagnostics"].statuses if "/diagnostics" in data else [], attack_from
-    )
+    before = late_before(statuses, attack_from)
     limp = run.signal("engine/ground_truth", "limp_home")
     recovered_s = None
     if case.recovers is not None and "end" in times:

@@ -142,12 +142,19 @@ def apply(
             os.sched_setaffinity(0, wanted)
             report["cpus"] = f"pinned to {sorted(wanted)}"
     if lock_memory:
-        if libc().mlockall(MCL_CURRENT | MCL_FUTURE) == 0:
-            report["memory"] = "locked (mlockall); " + keep_heap(HEAP_RESERVE_MB)
-        else:
-            report["memory"] = f"not locked: {os.strerror(ctypes.get_errno())} (RLIMIT_MEMLOCK?)"
+        report["memory"] = lock(HEAP_RESERVE_MB)[1]
     report["transport"] = choose_transport(not udp)
     return report
+
+
+def lock(reserve_mb: int = HEAP_RESERVE_MB) -> tuple[bool, str]:
+    """Lock the process's memory (mlockall) and, with ``reserve_mb`` > 0, keep a prefaulted heap
+    reserve (:func:`keep_heap`); (locked, what happened)."""
+    if libc().mlockall(MCL_CURRENT | MCL_FUTURE) != 0:
+        return False, f"not locked: {os.strerror(ctypes.get_errno())} (RLIMIT_MEMLOCK?)"
+    if reserve_mb <= 0:
+        return True, "locked (mlockall)"
+    return True, "locked (mlockall); " + keep_heap(reserve_mb)
 
 
 def keep_heap(reserve_mb: int) -> str:
