@@ -49,12 +49,12 @@ def test_an_unmatched_client_is_named(monkeypatch):
         lock.close()
 
 
-def test_late_commands_are_counted_from_the_attack_on():
-    """The driver's count of late commands is cumulative over the run; the attack is charged
-    with what came after the plant's last diagnostics before it.  Diagnostics at 0.5 s (2 late,
-    the run's first samples), 0.9 s (3) and 1.5 s (4); the attack at 1.0 s: 3 before it, so a
-    final count of 4 is 1 from the attack on.  Another node's count and a status without the
-    figure change nothing."""
+def test_late_commands_are_counted_from_the_attack_on_without_stamps():
+    """Diagnostics without the late samples' stamps: the attack is charged with what came
+    after the plant's last diagnostics before it.  Diagnostics at 0.5 s (2 late, the run's
+    first samples), 0.9 s (3) and 1.5 s (4); the attack at 1.0 s: 3 before it, so a final
+    count of 4 is 1 from the attack on.  Another node's count and a status without the figure
+    change nothing."""
     from throttle_bringup.attacks import late_before
 
     t0, s = 1797794379.0, 1_000_000_000  # the bag reader's statuses: stamps in s, values text
@@ -69,3 +69,66 @@ def test_late_commands_are_counted_from_the_attack_on():
     assert late_before(statuses, attack_ns) == 3
     assert 4 - late_before(statuses, attack_ns) == 1
     assert late_before(statuses, int(t0 * s) + s // 4) == 0  # none before: nothing excused
+
+
+def test_late_commands_are_placed_by_their_stamps():
+    """With ``late_stamps`` the late samples are placed exactly.  A bag of a failing campaign
+    run: the plant's status at +0.26 s said 0 late, the next (+1.24 s) 1, the attack began at
+    +1.03 s; the late sample was at +0.28 s, before the attack, so none is charged to it (the
+    count at the last status before the attack would have charged it).  Of a list of 32 that
+    no longer holds the run's first late samples, those unlisted are older than the oldest
+    listed: excused if that one is before the attack, charged if not (the strict side)."""
+    from throttle_bringup.attacks import late_before, late_listed
+
+    t0, s = 1797796864.897, 1_000_000_000
+    attack_ns = int((t0 + 1.03) * s)
+    statuses = [
+        (t0 + 0.26, "/throttle/engine_plant", 0, "running", {"late": "0"}),
+        (
+            t0 + 1.24,
+            "/throttle/engine_plant",
+            0,
+            "running",
+            {"late": "1", "late_stamps": f"{t0 + 0.276:.6f}"},
+        ),
+        (
+            t0 + 5.24,
+            "/throttle/engine_plant",
+            0,
+            "running",
+            {"late": "1", "late_stamps": f"{t0 + 0.276:.6f}"},
+        ),
+    ]
+    assert late_before(statuses, attack_ns) == 1  # 1 late in all: 0 after the attack
+    assert late_listed(statuses) == (1, [float(f"{t0 + 0.276:.6f}")])
+    # 40 late in all, the list holds the last 32: 5 of them before the attack (-0.45 .. -0.05 s)
+    listed = [t0 + 1.03 + (k - 5) * 0.1 + 0.05 for k in range(32)]
+    many = [
+        (
+            t0 + 5.0,
+            "/throttle/engine_plant",
+            0,
+            "running",
+            {"late": "40", "late_stamps": " ".join(f"{t:.6f}" for t in listed)},
+        )
+    ]
+    assert late_before(many, attack_ns) == 5 + 8  # the 8 unlisted are older still
+    # the list's oldest after the attack: the 8 unlisted cannot be placed, charged
+    assert late_before(many, int((t0 + 0.5) * s)) == 0
+
+
+def test_loop_stats_keep_the_stamps_of_late_samples_only():
+    """Three answers at 83.3 Hz (period 12 ms): 5 ms and 11.9 ms are on time, 12.1 ms late;
+    only the late one's stamp is kept, and the list holds the last LATE_LISTED."""
+    from throttle_core.timing import LoopStats
+
+    stats = LoopStats(0.012)
+    for k, latency in enumerate([0.005, 0.0119, 0.0121]):
+        stats.done(0.0, latency, stamp_ns=1_000_000_000 + k * 12_000_000)
+    values = stats.values()
+    assert values["late"] == 1
+    assert values["late_stamps"] == "1.024000"
+    for k in range(LoopStats.LATE_LISTED + 5):
+        stats.done(0.0, 0.02, stamp_ns=2_000_000_000 + k)
+    assert stats.values()["late"] == 1 + LoopStats.LATE_LISTED + 5
+    assert len(stats.values()["late_stamps"].split()) == LoopStats.LATE_LISTED

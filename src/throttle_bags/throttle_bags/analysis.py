@@ -223,6 +223,7 @@ def analyse_run(
             k: float(v)
             for k, v in diag["engine_plant"].items()
             if k.startswith(("latency", "period", "missed", "samples", "late"))
+            and k != "late_stamps"  # the late samples' stamps (text), not a figure
         }
     metrics["diagnostics"] = {
         k: {"level": v["level"], "message": v["message"]} for k, v in diag.items()

@@ -437,29 +437,54 @@ def act_stopped_subscriber(att):
             proc.wait()
 
 
+def late_listed(statuses, node: str = "engine_plant") -> tuple[int, list[float] | None]:
+    """The node's count of late samples in its newest diagnostics, and their stamps [s]
+    as listed there (``late_stamps``: the last ``LoopStats.LATE_LISTED``, oldest first;
+    None where the status has no list)."""
+    newest = None
+    for _stamp_s, name, _level, _message, values in statuses:  # stamps in s, values as text
+        if name.rsplit("/", 1)[-1] == node and "late" in values:
+            if newest is None or int(float(values["late"])) >= int(float(newest["late"])):
+                newest = values
+    if newest is None:
+        return 0, []
+    total = int(float(newest["late"]))
+    if "late_stamps" not in newest:
+        return total, [] if total == 0 else None
+    return total, [float(t) for t in newest["late_stamps"].split()]
+
+
 def late_before(statuses, before_ns: int, node: str = "engine_plant") -> int:
-    """The plant's count of late commands in its last diagnostics stamped before ``before_ns``.
+    """How many of the plant's late commands answered samples stamped before ``before_ns``.
 
     The driver counts commands later than a period over the whole run; the run's first
     samples (cold caches, first calls) can be late before any attack, and what the graph
-    did before the attack is not the attack's doing.  Diagnostics come once a second, so
-    the count taken is at most a second old: a late command in that second still counts
-    against the attack (the strict side).
+    did before the attack is not the attack's doing.  Those listed by stamp before the
+    attack are excused (:func:`late_listed`).  Late commands the list no longer holds are
+    excused only if the list's oldest is before the attack too (they are older still);
+    otherwise they count against it (the strict side).  Diagnostics without the list fall
+    back to the count in the last status before the attack, at most a second old.
     """
-    count = 0
-    for stamp_s, name, _level, _message, values in statuses:  # stamps in s, values as text
-        if name.rsplit("/", 1)[-1] == node and stamp_s < before_ns * 1e-9 and "late" in values:
-            count = int(float(values["late"]))
-    return count
+    total, listed = late_listed(statuses, node)
+    if listed is None:
+        count = 0
+        for stamp_s, name, _level, _message, values in statuses:
+            if name.rsplit("/", 1)[-1] == node and stamp_s < before_ns * 1e-9 and "late" in values:
+                count = int(float(values["late"]))
+        return count
+    before = sum(t < before_ns * 1e-9 for t in listed)
+    if listed and listed[0] < before_ns * 1e-9:
+        before += total - len(listed)
+    return before
 
 
 def late_note(ev) -> str:
     """How many commands came later than a period from the attack on, and before it."""
     note = f"{ev['late']} late commands"
+    if ev.get("late_after_s"):
+        note += " (" + ", ".join(f"{t:+.2f} s" for t in ev["late_after_s"][:4]) + " from it)"
     if ev.get("late_before"):
-        note += (
-            f" (and {ev['late_before']} before the attack, in the run's first second: not counted)"
-        )
+        note += f" (and {ev['late_before']} before the attack: not counted)"
     return note
 
 
@@ -882,6 +907,12 @@ def evidence(result, att, case, scenario, times) -> dict:
         "excess_s": longest_run(excess) * SAMPLE_PERIOD_S,
         "late": int(diag.get("engine_plant", {}).get("late", 0)) - before,
         "late_before": before,
+        # where the late samples after the attack's start fall, from it [s]
+        "late_after_s": [
+            t - times["start"] * 1e-9
+            for t in (late_listed(statuses)[1] or [])
+            if t >= attack_from * 1e-9
+        ],
         "max_speed_rpm": float(rad_s_to_rpm(np.nanmax(run.speed))),
         "recovered_s": recovered_s,
         "failures": result.failures,

@@ -240,11 +240,14 @@ class LoopStats:
     Period, jitter and compute time over the last ``window`` samples; latency
     over the whole run, in a histogram of 0.1 ms bins up to 1 s, so a
     ten-minute run's p99 and maximum are exact to 0.1 ms without keeping every
-    sample.
+    sample.  The samples of the last ``LATE_LISTED`` late answers are kept by
+    their stamps (``late_stamps`` in the diagnostics), so a reader can tell
+    when the loop ran late, not only how often.
     """
 
     BIN_S = 1e-4
     BINS = 10_000
+    LATE_LISTED = 32
 
     def __init__(self, period_s: float, window: int = 2000):
         self.period_s = period_s
@@ -255,14 +258,17 @@ class LoopStats:
         self.latency_max = 0.0
         self.samples = 0
         self.late = 0
+        self.late_stamps: deque = deque(maxlen=self.LATE_LISTED)
 
     def arrival(self, now: float | None = None):
         """A sample began (monotonic seconds)."""
         self.arrivals.append(time.monotonic() if now is None else now)
         self.samples += 1
 
-    def done(self, started: float, latency: float | None = None):
-        """The sample's work ended; ``latency`` [s] from the sample's time, if known."""
+    def done(self, started: float, latency: float | None = None, stamp_ns: int | None = None):
+        """The sample's work ended; ``latency`` [s] from the sample's time, if known.
+
+        ``stamp_ns``: the sample's stamp, kept if the answer was late."""
         self.compute.append(time.monotonic() - started)
         if latency is not None:
             self.latency_count += 1
@@ -270,6 +276,8 @@ class LoopStats:
             self.histogram[min(int(latency / self.BIN_S), self.BINS)] += 1
             if latency > self.period_s:
                 self.late += 1
+                if stamp_ns is not None:
+                    self.late_stamps.append(int(stamp_ns))
 
     def latency_percentile(self, q: float) -> float:
         """The ``q``-th percentile of the run's latencies [s] (bin upper edge)."""
@@ -286,6 +294,8 @@ class LoopStats:
     def values(self) -> dict:
         """The figures for diagnostics (ms)."""
         out = {"samples": self.samples, "late": self.late}
+        if self.late_stamps:  # seconds to the microsecond, oldest first, space-separated
+            out["late_stamps"] = " ".join(f"{t * 1e-9:.6f}" for t in self.late_stamps)
         if len(self.arrivals) > 2:
             periods = np.diff(np.asarray(self.arrivals))
             out["period_mean_ms"] = float(np.mean(periods) * 1e3)

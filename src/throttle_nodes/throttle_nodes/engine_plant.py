@@ -295,7 +295,7 @@ class EnginePlantNode(NodeBase, LifecycleNode):
             return
         if stamp == self._sample_stamp and not self._answered:
             self._answered = True
-            self.stats.done(self._sample_wall, time.monotonic() - self._sample_wall)
+            self.stats.done(self._sample_wall, time.monotonic() - self._sample_wall, stamp)
             if self.lockstep and self.running:
                 self._advance()
             realtime.IDLE()
