@@ -251,3 +251,40 @@ def test_a_failed_case_is_rerun_only_after_the_hypervisor_stole_a_watchdog_timeo
     assert faults.host_stolen_failures([{"pass": True}, stolen]) == [stolen]
     assert faults.host_stolen_failures([stolen, {"pass": False}]) == []
     assert faults.host_stolen_failures([{"pass": True}]) == []
+
+
+def test_armed_before_tells_a_hold_from_a_trip():
+    """The campaigns' "armed" check on recorded actuator states, 12 ms apart, fault at sample 10.
+    A trip (enabled 0, held 0) before the fault fails it; a hold (enabled 0, held 1: the plate at
+    the safe angle for a sample on a stale input, then resumed) is said and passes; a hold still
+    on at the fault fails it (the fault met a plate already safe); never enabled fails."""
+    from throttle_bags.reader import Signals
+    from throttle_bringup.faults import armed_before
+
+    period = 12_000_000
+    stamps = np.arange(12, dtype=np.int64) * period
+    fault = int(stamps[10])
+
+    def states(enabled, held):
+        return {
+            "manifold_surface/state": Signals(
+                "sensor_msgs/msg/JointState",
+                stamps,
+                stamps,
+                {"enabled": np.array(enabled, float), "held": np.array(held, float)},
+            )
+        }
+
+    tracking = [0, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1]
+    assert armed_before(states(tracking, [0] * 12), fault) == (True, "armed and tracking")
+    trip = [0, 1, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0]
+    ok, why = armed_before(states(trip, [0] * 12), fault)
+    assert not ok and why == "the actuator had tripped 84 ms before the fault"  # (10 - 3) * 12
+    hold = [0, 1, 1, 0, 1, 1, 1, 1, 1, 1, 1, 1]
+    ok, why = armed_before(states(hold, [0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 0, 0]), fault)
+    assert ok and "held 1 time(s)" in why and "84 ms before the fault" in why
+    held_at_fault = [0, 1, 1, 1, 1, 1, 1, 1, 1, 0, 1, 1]
+    ok, why = armed_before(states(held_at_fault, [0] * 9 + [1, 0, 0]), fault)
+    assert not ok and "held" in why
+    ok, why = armed_before(states([0] * 12, [0] * 12), fault)
+    assert not ok and "never enabled" in why

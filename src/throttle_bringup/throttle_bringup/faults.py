@@ -11,10 +11,11 @@ then exact), real time where the fault is about timing.
 
 A case passes only if it tested something: the actuator must have been
 enabled and tracking, without a trip, from its start up to the fault
-(:func:`armed_before`); a case whose actuator tripped earlier fails, whatever
-happened after.  Each row gives the expected behaviour, the time from the
-fault to the safe command (the actuator disabled, or the driver's limp-home)
-and to the plate commanded closed, what data was lost, and pass/FAIL.
+(:func:`armed_before`; a hold on a stale input that resumed is said, not a
+trip); a case whose actuator tripped earlier fails, whatever happened after.
+Each row gives the expected behaviour, the time from the fault to the safe
+command (the actuator disabled, or the driver's limp-home) and to the plate
+commanded closed, what data was lost, and pass/FAIL.
 ``--fast`` runs the cases the test suite runs.  The attack campaign is its
 sibling, :mod:`throttle_bringup.attacks`.
 """
@@ -89,7 +90,13 @@ def _runner(
 
 
 def armed_before(data, fault_ns: int) -> tuple[bool, str]:
-    """Was the actuator enabled, without a trip since it first enabled, up to ``fault_ns``?"""
+    """Was the actuator enabled, without a trip since it first enabled, up to ``fault_ns``?
+
+    A hold (a stale input: the plate to the safe angle for a sample or a few, then
+    resumed on its own, ``held`` in the actuator's state) is not a trip: the actuator
+    is still armed, and is said in the note.  It must be tracking again at the last
+    sample before the fault, or the fault met a plate already at the safe angle.
+    """
     state = data.get("manifold_surface/state")
     if state is None or not len(state):
         return False, "no actuator state recorded"
@@ -98,11 +105,22 @@ def armed_before(data, fault_ns: int) -> tuple[bool, str]:
     if not enabled.any():
         return False, "the actuator never enabled before the fault"
     first = int(np.argmax(enabled))
-    if not enabled[first:].all():
-        tripped = state.stamp_ns[before][first:][~enabled[first:]][0]
+    held = state.fields.get("held", np.zeros(state.stamp_ns.size))[before][first:] > 0.5
+    off = ~enabled[first:]
+    if (off & ~held).any():
+        tripped = state.stamp_ns[before][first:][off & ~held][0]
         return (
             False,
             f"the actuator had tripped {(fault_ns - tripped) * 1e-6:.0f} ms before the fault",
+        )
+    if off[-1]:
+        return False, "the actuator was held (plate at the safe angle) when the fault came"
+    if off.any():
+        holds = int(np.sum(off[1:] & ~off[:-1]) + off[0])
+        last = state.stamp_ns[before][first:][off][-1]
+        return True, (
+            f"armed and tracking (held {holds} time(s) on a stale input and resumed, the last "
+            f"{(fault_ns - last) * 1e-6:.0f} ms before the fault)"
         )
     return True, "armed and tracking"
 
