@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 
 from . import schemas
 from .parameters import Schema
+from .timing import LoopStats
 
 JOINT_STATE = "sensor_msgs/msg/JointState"
 FLUID_PRESSURE = "sensor_msgs/msg/FluidPressure"
@@ -283,7 +284,8 @@ TOPICS = {
             (),
             "diagnostics",
             "one status per node: health, loop period, jitter, compute time, latency, late and "
-            "refused messages",
+            "refused messages (the plant: the stamps of its last "
+            f"{LoopStats.LATE_LISTED} late samples, late_stamps)",
             rate="1 Hz",
             relative=False,
         ),
