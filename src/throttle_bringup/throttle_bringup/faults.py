@@ -63,6 +63,8 @@ class Case:
     expected: str
     fast: bool
     run: callable
+    #: the groupings the case means something in (None: every one)
+    groupings: tuple | None = None
 
 
 def _runner(
@@ -224,6 +226,57 @@ def kill_node(name):
         return {**row, "data_lost": f"process {killed['process']}"}
 
     return run
+
+
+def lose_adaptation(folder, grouping, realtime=False):
+    """SIGKILL the adaptation node's own process 1 s into a real-time run: the controllers go
+    on with the last estimates, the actuator says so (WARN on /diagnostics), no hold, no trip.
+
+    One process per node only (``Case.groupings``): composed, the adaptation shares the
+    control chain's process, whose loss is ``kill_speed_surface``'s.  The runner keeps
+    the graph running ``FAILURE_GRACE_S`` after a death is seen (then stops it cleanly); the
+    actuator's states over the first 0.4 s of that are checked.
+    """
+    killed = {}
+    result = _runner(folder, lockstep=False, grouping=grouping, realtime=realtime).run(
+        timeout_s=120, actions=[(1.0, _signaller("adaptation", signal.SIGKILL, killed))]
+    )
+    data = read_bag(result.bag)
+    reported = any(killed.get("process", "?") in f for f in result.failures)
+    armed, why = armed_before(data, killed["ns"])
+    state = data["manifold_surface/state"]
+    window = (state.stamp_ns >= killed["ns"]) & (state.stamp_ns < killed["ns"] + 400_000_000)
+    # 0.4 s of samples at 83.3 Hz: 33; at least 25 of them recorded
+    went_on = int(window.sum()) >= 25 and bool((state["enabled"][window] > 0.5).all())
+    truth = data["engine/ground_truth"]
+    limp = (truth.stamp_ns >= killed["ns"]) & (truth["limp_home"] > 0.5)
+    statuses = data["/diagnostics"].statuses if "/diagnostics" in data else []
+    warned = [
+        stamp * 1e9 - killed["ns"]
+        for stamp, name, level, message, _values in statuses
+        if name.endswith("manifold_surface")
+        and level == 1
+        and "adaptation/estimates stale" in message
+        and stamp * 1e9 >= killed["ns"]
+    ]
+    note = (
+        f"killed {killed['process']}; death {'reported' if reported else 'NOT reported'}; "
+        + (f"WARN {warned[0] * 1e-6:.0f} ms after" if warned else "NO stale-estimates WARN")
+        + f"; {int(window.sum())} samples in 0.4 s "
+        + ("tracking" if went_on else "NOT all tracking")
+        + ("" if not limp.any() else "; driver limp-home")
+        + f"; {why}"
+    )
+    return {
+        "safe_cmd_ms": math.nan,
+        "closed_ms": math.nan,
+        "armed": armed,
+        "data_lost": f"process {killed['process']}",
+        "pass": bool(
+            armed and reported and not result.ok and went_on and warned and not limp.any()
+        ),
+        "note": note,
+    }
 
 
 def _published_by(data, before_ns: int) -> tuple[int, int]:
@@ -427,6 +480,13 @@ CASES = [
         kill_node("manifold_surface"),
     ),
     Case(
+        "lose_adaptation",
+        "SIGKILL the adaptation's process: WARN, the controllers go on with the last estimates",
+        False,
+        lose_adaptation,
+        groupings=("isolated",),
+    ),
+    Case(
         "recorder_sigterm",
         "recorder SIGTERM mid-run: a complete, readable bag",
         True,
@@ -513,7 +573,13 @@ def run_campaign(
     """
     if realtime is None:
         realtime = rt.available()
-    cases = [c for c in CASES if (not names or c.name in names) and (not fast or c.fast)]
+    cases = [
+        c
+        for c in CASES
+        if (not names or c.name in names)
+        and (not fast or c.fast)
+        and (c.groupings is None or grouping in c.groupings)
+    ]
     base = Path(out) if out else Path(tempfile.mkdtemp(prefix="faults_"))
     rows = []
     for case in cases:

@@ -770,9 +770,14 @@ class CoreNode(NodeBase):
             self.publish_values(topic, stamp, values)
 
     def _report_health(self):
+        """Log a change of level; a worse level goes out on /diagnostics at once, not at the
+        next second (after the sample's outputs, so the command is not delayed by it)."""
         state = self.health()
         if self._last_health is None or state[0] != self._last_health[0]:
             self.log_health_change(*state)
+            if self._last_health is not None and LEVELS[state[0]] > LEVELS[self._last_health[0]]:
+                self._last_health = state
+                self.publish_diagnostics()
         self._last_health = state
 
 
