@@ -633,11 +633,16 @@ class NodeBase:
 
         rclpy loads it on a type's first (de)serialisation, about 40 ms a type
         here: done at start, not on the first sample, where it would delay the
-        sample past the watchdog.
+        sample past the watchdog.  So is the process's first log call (33-72 ms
+        here, against about 1 ms for the next), which would otherwise be the
+        first sample's health change.
         """
+        types = set()
         for topic in (*self.spec.input_topics(), *self.spec.outputs, itf.DIAGNOSTICS):
             cls = itf.message_class(TOPICS[topic].msg_type)
             deserialize_message(serialize_message(cls()), cls)
+            types.add(TOPICS[topic].msg_type)
+        self.get_logger().info(f"warmed up: {len(types)} message types loaded")
 
 
 class CoreNode(NodeBase):
@@ -775,8 +780,10 @@ class CoreNode(NodeBase):
         state = self.health()
         if self._last_health is None or state[0] != self._last_health[0]:
             self.log_health_change(*state)
-            if self._last_health is not None and LEVELS[state[0]] > LEVELS[self._last_health[0]]:
-                self._last_health = state
+            worse = (
+                self._last_health is not None and LEVELS[state[0]] > LEVELS[self._last_health[0]]
+            )
+            if worse:
                 self.publish_diagnostics()
         self._last_health = state
 
