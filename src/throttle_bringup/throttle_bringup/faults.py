@@ -107,10 +107,11 @@ def armed_before(data, fault_ns: int) -> tuple[bool, str]:
     if not enabled.any():
         return False, "the actuator never enabled before the fault"
     first = int(np.argmax(enabled))
+    stamps = state.stamp_ns[before][first:]  # from the first enabled sample to the fault
     held = state.fields.get("held", np.zeros(state.stamp_ns.size))[before][first:] > 0.5
     off = ~enabled[first:]
     if (off & ~held).any():
-        tripped = state.stamp_ns[before][first:][off & ~held][0]
+        tripped = stamps[off & ~held][0]
         return (
             False,
             f"the actuator had tripped {(fault_ns - tripped) * 1e-6:.0f} ms before the fault",
@@ -119,7 +120,7 @@ def armed_before(data, fault_ns: int) -> tuple[bool, str]:
         return False, "the actuator was held (plate at the safe angle) when the fault came"
     if off.any():
         holds = int(np.sum(off[1:] & ~off[:-1]) + off[0])
-        last = state.stamp_ns[before][first:][off][-1]
+        last = stamps[off][-1]
         return True, (
             f"armed and tracking (held {holds} time(s) on a stale input and resumed, the last "
             f"{(fault_ns - last) * 1e-6:.0f} ms before the fault)"

@@ -637,11 +637,11 @@ class NodeBase:
         here, against about 1 ms for the next), which would otherwise be the
         first sample's health change.
         """
-        types = set()
-        for topic in (*self.spec.input_topics(), *self.spec.outputs, itf.DIAGNOSTICS):
-            cls = itf.message_class(TOPICS[topic].msg_type)
+        topics = (*self.spec.input_topics(), *self.spec.outputs, itf.DIAGNOSTICS)
+        types = {TOPICS[topic].msg_type for topic in topics}
+        for msg_type in types:
+            cls = itf.message_class(msg_type)
             deserialize_message(serialize_message(cls()), cls)
-            types.add(TOPICS[topic].msg_type)
         self.get_logger().info(f"warmed up: {len(types)} message types loaded")
 
 
