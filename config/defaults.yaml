@@ -107,7 +107,8 @@
       boundary_layer_rpm: 20.0  # Boundary layer phi of the switching term [rpm]
       integral_gain_1_s2: 0.0  # Integral action k_i of -J_e*k_i*int(S1) [1/s^2]; 0: off (the paper's law)
       inertia_gain: 0.0  # Inertia estimate: gamma_J of the instrumental-variable gradient on the equation error J_hat*dw/dt - (T(t - t_adv) - T_L) [kg m^2/s]; 0: off (J_e fixed, the paper)
-      advance_gain: 0.0  # Advance estimate: gamma_t of dt_hat/dt = -gamma_t*S1*jerk_des [s^2/rad]; 0: off (the modelled advance)
+      advance_gain: 0.0  # Advance estimate: gamma_t of the normalised gradient on the inertia estimate's equation error, its instrument the reference's jerk [1/s]; 0: off (the modelled advance)
+      ident_lag_s: 0.0  # Inertia and advance estimates: the torque demand is read t_adv + this far back (the part of the delay from demand to acceleration that the best-tracking advance leaves out) [s]
       air_path_lead_s: 0.0  # Direction-dependent advance L: the air mass is asked for the larger of the desired torques at t_adv + L/2 and t_adv - L/2 (a falling charge reaches the torque about this much sooner than a rising one) [s]; 0: off (one advance, the paper)
     reference:
       min_speed_rpm: 600.0  # Lowest reference speed followed [rpm]

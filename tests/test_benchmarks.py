@@ -72,7 +72,7 @@ def test_robustness_map_tiny_measures_the_inertia_error(tmp_path):
     """The robustness map's tiny form (6 s runs from 3 s, 1 and 3 Hz, the test stand as is and
     with J_e +30 %): at 1 Hz, +30 % inertia (0.455 kg m^2) costs the paper's law an acceleration
     torque error of 0.105 * 66 rad/s^2 = 6.9 N m, about 20 rpm of peak error (measured 23); the
-    robust additions identify it and stay under 20 rpm (measured 10), and no worse than the
+    robust additions identify it and stay under 20 rpm (measured 7), and no worse than the
     paper's law anywhere in the map.  The fair PI is worst at 3 Hz."""
     result = subprocess.run(
         [sys.executable, str(ROOT / "benchmarks" / "robustness.py"), "--tiny"]

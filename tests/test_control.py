@@ -19,6 +19,7 @@ from throttle_core import ops
 from throttle_core.maps import EngineMaps
 from throttle_core.ops import Table1D
 from throttle_core.reference import Sine
+from throttle_core.sensors import FirstOrderFilter
 from throttle_core.surfaces import ManifoldMassSurface, SpeedSurface
 from throttle_core.teststand import TestStandEngine
 from throttle_core.units import rpm_to_rad_s
@@ -231,7 +232,8 @@ def test_1hz_within_20_rpm_on_the_test_stand(robust):
     """Section 6: "tracking errors less than 20 rpm" -- at 1 Hz, on an engine the controller
     does not know (J 0.38 against 0.35 kg m^2, torque 6-13 % above its map, its own delays):
     the paper's controller with its modified adaptation keeps the peak error of a +/-100 rpm
-    sine under 20 rpm on every seed (measured 9-11 rpm), and so do the robust additions."""
+    sine under 20 rpm on every seed (measured 9-11 rpm), and so do the robust additions
+    (5.8-7.3)."""
     _, peak = _teststand("fig09_experiment_1hz", robust)
     assert np.all(peak < 20.0), peak
 
@@ -244,8 +246,8 @@ def test_robust_additions_at_2_and_3hz_on_the_test_stand(name):
     torque error of (0.38 - 0.35) * A * Omega, 0.03 * 10.5 * 18.8 = 5.9 N m at
     3 Hz, which the loop (lambda1 = 10 1/s behind a 50 ms delay) passes as
     12-14 rpm RMS (measured 11.4-12.0 at 2 Hz, 13.5-14.0 at 3 Hz over 5 seeds);
-    the inertia estimate and the direction-dependent advance remove most of
-    it (measured 5.4-6.4 at 2 Hz and 4.6-5.5 at 3 Hz).  Asserted: robust RMS
+    the inertia and advance estimates and the direction-dependent advance
+    remove most of it (measured 4.1-5.1 at 2 Hz and 4.5-5.2 at 3 Hz).  Asserted: robust RMS
     <= 10 rpm on every seed (the issue's 3 Hz target), the paper's RMS at least
     1.5 x the robust one on the median.
     """
@@ -259,7 +261,7 @@ def test_robust_additions_at_2_and_3hz_on_the_test_stand(name):
 def test_2_and_3hz_within_20_rpm_on_20_seeds_with_the_robust_additions(name):
     """Section 6's 20 rpm at 2 and 3 Hz +/-100 rpm, against the test stand, with the robust
     additions: every one of 20 seeds (sensor noise draws) under 20 rpm of peak after the 1 s
-    settling time (measured 12.9-16.4 rpm at 2 Hz, 12.8-15.6 at 3 Hz; the paper's laws
+    settling time (measured 11.1-14.1 rpm at 2 Hz, 11.7-15.6 at 3 Hz; the paper's laws
     22-25 and 27-31 rpm, README)."""
     _, peak = _teststand(name, True, seeds=range(1, 21))
     assert np.all(peak < 20.0), peak
@@ -314,11 +316,11 @@ def test_direction_dependent_advance_takes_out_the_second_harmonic():
     air path (``min(fuel, air/AFR)``), about 31 ms apart at 3000 rpm (``python -m
     throttle_core.teststand``: 50.6 against 18.9 ms).  The minimum of two copies of a sine
     ``delta`` apart has a second harmonic of ``(4/(3*pi))*sin(Omega*delta/2)`` of its swing:
-    at 3 Hz, ``0.424 * sin(18.85 * 0.0155) * 74 N m = 9.1 N m``; measured 11.4 N m in the engine's
+    at 3 Hz, ``0.424 * sin(18.85 * 0.0155) * 73 N m = 9.0 N m``; measured 10.9 N m in the engine's
     torque with one advance (the map's curvature adds to it), asserted within 0.8-1.5 x of the
     estimate.  With ``air_path_lead_s`` 25 ms (the robust mode's is 20) the demand is the larger of
-    the two: the torque's second harmonic falls to half (measured 5.5 N m) and the speed
-    error's from 7.3 to 3.6 rpm (seed 1); asserted at most 0.6 x each."""
+    the two: the torque's second harmonic falls to half (measured 5.4 N m) and the speed
+    error's from 7.1 to 3.5 rpm (seed 1); asserted at most 0.6 x each."""
     torque, speed = {}, {}
     for lead in (0.0, 0.025):
         sc = load_scenario(
@@ -335,6 +337,80 @@ def test_direction_dependent_advance_takes_out_the_second_harmonic():
             assert 0.8 * estimate <= torque[lead] <= 1.5 * estimate, (torque, estimate)
     assert torque[0.025] <= 0.6 * torque[0.0], torque
     assert speed[0.025] <= 0.6 * speed[0.0], speed
+
+
+def _delay_loop(true_delay, seconds=10.0):
+    """The speed surface against an engine that is a pure delay and the inertia: ``J*dw/dt =
+    T_des(t - true_delay) - T_L`` (J, T_L the surface's 0.35 kg m^2 and 67.7 N m; the speed
+    through the sensor's 20 ms filter), a 3 Hz +/-100 rpm sine; the advance estimate on
+    (``gamma_t`` 1), the inertia estimate off.  Returns the advance offsets, one per sample."""
+    maps = EngineMaps.from_file(cfg.default_maps_file())
+    h = 0.012
+    # the Euler step below puts the torque of sample k into the speed of sample k+1: one more
+    # sample between the demand and the acceleration the surface sees, its ``t_lag``
+    surface = SpeedSurface(maps, advance="extrapolate", advance_gain=1.0, ident_lag=h)
+    sine = Sine(rpm_to_rad_s(3000.0), rpm_to_rad_s(100.0), 3.0, 0.5)
+    speed_filter = FirstOrderFilter(0.02, h)
+    whole, frac = divmod(true_delay / h, 1.0)
+    whole = int(whole)
+    torques = [67.7] * (whole + 2)
+    w = rpm_to_rad_s(3000.0)
+    offsets = []
+    for k in range(int(seconds / h)):
+        w_des, a_des = sine.sample(k * h)
+        out = surface.update(speed_filter.update(w), w_des, a_des, 1.0)
+        torques.append(float(out["torque_des_nm"]))
+        late = (1.0 - frac) * torques[-1 - whole] + frac * torques[-2 - whole]
+        w += h * (late - 67.7) / 0.35
+        offsets.append(float(surface.advance_offset))
+    return offsets
+
+
+def test_advance_estimate_finds_the_loop_delay():
+    """The advance estimate settles on the loop's delay: against an engine whose torque comes
+    ``t_adv + d`` after the demand, the offset goes to ``d``.  At 3000 rpm the modelled
+    ``t_adv`` is 10 ms + 4*pi/314.16 + 18 ms = 68 ms; engines of 58, 68 and 78 ms.  Asserted:
+    the mean offset of the last 3 s within 1.5 ms of -10, 0 and +10 ms (measured -10.0, +0.1,
+    +9.8), and it stays within 1.5 ms of its mean there (the equation error is noise-free
+    here; it wanders by +/-0.6 ms)."""
+    for d in (-0.01, 0.0, 0.01):
+        tail = np.array(_delay_loop(0.068 + d)[-250:])
+        assert abs(tail.mean() - d) <= 0.0015, (d, tail.mean())
+        assert np.ptp(tail) <= 0.003, (d, tail.min(), tail.max())
+
+
+def test_advance_estimate_follows_the_test_stands_fuel_latency():
+    """On the test stand the ECU's fuel latency moves the fuel path only (``plant.fuel_delay_s``
+    10 ms nominal), so the mean of the two torque paths, where the fundamental's phase is, moves
+    half as far: about +5 ms for latency 20 ms and -5 ms for 0.  The robust mode's advance
+    estimate (3 Hz, seed 1) settles at +4.5 and -4.0 ms of the nominal's (measured: mean offsets
+    of the last 5 s); asserted 3-7 ms each way.  With it the delay +10 ms cell keeps its peak
+    under 20 rpm on seeds 1-3 (measured 14.1, 15.1, 13.8 rpm; with the estimate off
+    22.4-23.6) and halves the RMS on the median (measured 5.8 against 10.5 rpm)."""
+
+    def run(latency, gain, seed=1):
+        sc = load_scenario(
+            "fig11_experiment_3hz",
+            ROBUST,
+            overrides={
+                "engine_plant": {"plant.fuel_delay_s": latency, "seed": seed, "duration_s": 15.0},
+                "speed_surface": {"robust.advance_gain": gain},
+                "analysis": {"settle_time_s": 5.0},
+            },
+        )
+        out = simulate(sc)
+        m = out.t >= 10.0
+        offset = np.mean(out["speed_surface/state"]["advance_s"][m])
+        err = tracking_error(out.t, out.speed, out.speed_des, 5.0)
+        return offset, err["rms_rpm"], err["peak_rpm"]
+
+    nominal = run(0.01, 1.0)[0]
+    assert 0.003 <= run(0.02, 1.0)[0] - nominal <= 0.007
+    assert 0.003 <= nominal - run(0.0, 1.0)[0] <= 0.007
+    on = [run(0.02, 1.0, seed) for seed in (1, 2, 3)]
+    off = [run(0.02, 0.0, seed) for seed in (1, 2, 3)]
+    assert all(peak < 20.0 for _, _, peak in on), on
+    assert np.median([r for _, r, _ in on]) <= 0.7 * np.median([r for _, r, _ in off]), (on, off)
 
 
 def _bands(frequency, seconds=2.0, amplitude_rpm=100.0):
@@ -395,8 +471,9 @@ def test_sliding_beats_the_fair_pi_at_3hz():
     """3 Hz on the test stand: the sliding controller (robust additions) has at most a third of
     the RMS of the fair PI -- static-map feedforward of the reference's inertia and load torque
     through a 90 ms advance, anti-windup, gains from tools/calibrate_teststand.py -- side by side
-    on the same seeds.  The PI's crossover is held to a few rad/s by the delay, below 3 Hz =
-    18.8 rad/s, so it follows on the feedforward alone, open loop on a wrong model."""
+    on the same seeds (measured 4.5-5.2 against 29.4 rpm).  The PI's crossover is held to a few
+    rad/s by the delay, below 3 Hz = 18.8 rad/s, so it follows on the feedforward alone, open
+    loop on a wrong model."""
     sliding, _ = _teststand("fig11_experiment_3hz", True, seeds=(1, 2, 3))
     pi, _ = _teststand("fig11_experiment_3hz", False, controller="pi", seeds=(1, 2, 3))
     assert np.all(sliding * 3.0 <= pi), (sliding, pi)
@@ -445,10 +522,10 @@ def test_scale_invariant_ct_rate_is_the_paper_rate_times_the_squared_ratio():
 def test_ct_50_percent_low_at_1hz_on_the_test_stand(robust):
     """C_t 50 % low on the test stand, 1 Hz +/-100 rpm, 20 s: with the scale-invariant rate
     (``config/modes/robust.yaml``) the peak error after 5 s stays under 20 rpm, with the robust
-    additions and with the paper's speed law alike (measured 11.4-12.3 rpm over seeds 1-3 with
+    additions and with the paper's speed law alike (measured 6.4-8.1 rpm over seeds 1-3 with
     the robust additions).  Without it the estimate's loop runs at ``sqrt(beta1*T_L/J)/Ct_hat``,
     twice the nominal 4.2 rad/s, and with the inertia estimate beside it rings up within 20 s
-    (measured 55-280 rpm over seeds 1-3): asserted at least 3 x the error with the option."""
+    (measured 330-348 rpm over seeds 1-3): asserted at least 3 x the error with the option."""
     peaks = {}
     for invariant in (False, True):
         extra = [ROBUST] if robust else []

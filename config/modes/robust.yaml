@@ -1,7 +1,7 @@
 # The robust additions of the speed surface (beyond the paper; each is off by default, and off
 # reproduces the paper's law): the inertia identified from the engine's own response
-# (instrumental-variable gradient) and the direction-dependent advance (the larger of the
-# demands a lead apart), with a lower lambda1.
+# (instrumental-variable gradient), the advance identified beside it, the direction-dependent
+# advance (the larger of the demands a lead apart), with a lower lambda1.
 # Use: `python -m throttle_bringup.run SCENARIO --params-file config/modes/robust.yaml`, or
 # `ros2 launch throttle_bringup throttle_graph.launch.py params_file:=...`.
 # Chosen on the test stand over 40 seeds of 2 and 3 Hz +/-100 rpm (README, robust additions).
@@ -14,9 +14,13 @@
       inertia_gain: 0.5         # gamma_J [kg m^2/s]: J_hat half-way in 0.7-1.0 s at 2-3 Hz, then
                                 # wandering 1.0-1.8 % (1.0: 0.65-0.77 s, 1.8-3.1 %, and 2 Hz
                                 # past 20 rpm on 4 of 40 seeds)
-      advance_gain: 0.0         # the advance estimate stays off: beside the inertia estimate it
-                                # settles biased (3 Hz, 20 seeds: RMS 7.3 and peaks up to 21.6
-                                # rpm with 2e-5, 5.0 and 15.6 without)
+      advance_gain: 1.0         # gamma_t [1/s]: the advance identified from the engine's response
+                                # (the same equation error, the reference's jerk its instrument);
+                                # delay +10 ms at 3 Hz: 27.7 -> 20.9 rpm worst peak over 10 seeds,
+                                # RMS 10.5 -> 5.8 (0.7 and 2.0 were no better)
+      ident_lag_s: 0.004        # the estimates read the torque 4 ms beyond the advance: where the
+                                # equation error's jerk part crosses zero on the test stand as
+                                # calibrated (3.75-4.5 ms; 3 and 5 ms were no better)
       air_path_lead_s: 0.02     # a falling charge reaches the torque ~30 ms before a rising one
 # and the C_t adaptation's rate scaled by (Ct_hat/C_t nominal)^2 (throttle_core/adaptation.py):
 # the paper's law rings up with the speed loop when C_t is 50 % low.

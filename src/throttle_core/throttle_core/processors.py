@@ -377,6 +377,7 @@ class SpeedSurfaceCore(Core):
             integral_gain=p["robust.integral_gain_1_s2"],
             inertia_gain=p["robust.inertia_gain"],
             advance_gain=p["robust.advance_gain"],
+            ident_lag=p["robust.ident_lag_s"],
             air_path_lead=p["robust.air_path_lead_s"],
         )
 
@@ -432,11 +433,7 @@ class SpeedSurfaceCore(Core):
             ):
                 preview = None  # beyond the preview: eq (22) instead, and say so
                 self.short_preview += 1
-        jerk = None
-        if offsets is not None and len(offsets) > 1:
-            # the reference's jerk now, from its preview's first two points
-            jerk = (preview_acc[1] - preview_acc[0]) / (offsets[1] - offsets[0])
-        sp = self.surface.update(speed, w_des, a_des, ct_hat, preview, jerk)
+        sp = self.surface.update(speed, w_des, a_des, ct_hat, preview)
         if limited:
             self.health.report(
                 WARN,

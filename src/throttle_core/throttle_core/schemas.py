@@ -532,10 +532,20 @@ SPEED_SURFACE = Schema(
         Param(
             "robust.advance_gain",
             0.0,
-            "Advance estimate: gamma_t of dt_hat/dt = -gamma_t*S1*jerk_des [s^2/rad]; "
-            "0: off (the modelled advance)",
+            "Advance estimate: gamma_t of the normalised gradient on the inertia estimate's "
+            "equation error, its instrument the reference's jerk [1/s]; 0: off (the modelled "
+            "advance)",
             low=0.0,
-            high=1.0,
+            high=10.0,
+        ),
+        Param(
+            "robust.ident_lag_s",
+            0.0,
+            "Inertia and advance estimates: the torque demand is read t_adv + this far back "
+            "(the part of the delay from demand to acceleration that the best-tracking advance "
+            "leaves out) [s]",
+            low=-0.03,
+            high=0.03,
         ),
         Param(
             "robust.air_path_lead_s",

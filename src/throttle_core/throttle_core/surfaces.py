@@ -32,13 +32,25 @@ parameter that is zero (off, the paper's law) by default:
   noise, so the estimate is not biased by it (an instrumental variable;
   Ljung, "System Identification", 1999, sec. 7.6).  ``z0`` (20 rad/s^2)
   keeps a steady speed from amplifying the noise.  Projected to
-  ``[0.5, 2]*J_e``, frozen while the torque demand saturates;
-* an advance estimate ``t_hat`` in place of the modelled ``t_adv``: an advance
-  short by ``d`` leaves the torque error ``-J_hat*d*jerk``, which the loop
-  turns into ``S1 = -d*xi``, ``xi`` the modelled loop's response to the
-  reference's jerk (:class:`LoopResponse`); so ``dt_hat/dt =
-  -gamma_t*S1*xi``, correlated with the loop's own lag.  Projected to
-  ``t_adv +/- 30 ms``, frozen while the torque demand saturates;
+  ``[0.25, 4]*J_e`` (``INERTIA_BOUNDS``), frozen while the torque demand saturates;
+* an advance estimate ``t_hat`` in place of the modelled ``t_adv``, from the
+  same equation error: the torque is read ``t_hat + t_lag`` back, between
+  samples, and a loop delay longer by ``d`` leaves ``eps = -d*dT/dt``, where
+  ``dT/dt`` is about ``J_hat`` times the reference's jerk one advance
+  earlier; so ``dt_hat/dt = -gamma_t*eps*zj/(J_hat*(zj0^2 + zj^2))`` with the
+  filtered reference's jerk ``zj`` as the instrument (at a sine orthogonal to
+  the inertia estimate's ``z``, so the two do not trade against each other).
+  On the test stand the fuel latency moves the fuel path only, so the mean
+  of the two paths, where the fundamental's phase is, moves by half of it:
+  the estimate settles 4-5 ms later for 10 ms more latency.  ``t_lag``
+  (``ident_lag_s``) is the part of the delay from the demand to the
+  acceleration that the best-tracking advance leaves out, measured where
+  ``t_adv`` was calibrated: on
+  the test stand the estimate's equation error crosses zero 3.75-4.5 ms
+  beyond the calibrated advance (3 Hz, seed 1).  Projected to ``t_adv +/-
+  30 ms``, frozen while the torque demand saturates.  (An earlier law
+  correlated ``S1`` with the modelled loop's response to the jerk; beside
+  the inertia estimate it settled biased and stayed off.)
 * a direction-dependent advance (``air_path_lead``, ``L``): a port-injected
   engine burns ``min(fuel, air/AFR)``, and its fuel was metered from the air
   one fuel path earlier, so its torque follows a rising charge late (lean,
@@ -100,33 +112,6 @@ def extrapolate_acceleration(history, n):
     return a0 + n * (a0 - a1) + 0.5 * n * n * (a0 - 2.0 * a1 + a2)
 
 
-class LoopResponse:
-    """``xi``: the speed loop's response to a torque error, modelled (for the robust estimates).
-
-    ``xi[k+1] = xi[k] + h*(u[k] - lambda1*xi[k-d])``, ``d`` the loop delay in
-    samples (the advance): the first-order loop ``dS1/dt = u - lambda1*S1``,
-    its feedback one loop delay late.  Stable while ``lambda1*delay < pi/2``
-    (10 1/s * 70 ms = 0.7).  Floats or arrays alike.
-    """
-
-    def __init__(self, xp, lambda1, sample_period):
-        self.xp = xp
-        self.lambda1 = float(lambda1)
-        self.h = float(sample_period)
-        self.history: list = []
-        self.value = xp.full(0.0)
-
-    def update(self, u, delay):
-        """One sample with input ``u`` and loop delay ``delay`` [s] (a float); the new ``xi``."""
-        d = max(int(round(delay / self.h)), 0)
-        self.history.append(self.value)
-        if len(self.history) > 64:
-            del self.history[0]
-        late = self.history[-1 - min(d, len(self.history) - 1)]
-        self.value = self.value + self.h * (u - self.lambda1 * late)
-        return self.value
-
-
 class SpeedSurface:
     """Speed surface with time advance: eqs (7)-(10) and (20)-(23).
 
@@ -159,7 +144,8 @@ class SpeedSurface:
     boundary_layer : float, rad/s; ``phi``
     integral_gain : float, 1/s^2; ``k_i`` (0: off)
     inertia_gain : float, kg m^2/s; ``gamma_J`` of the inertia estimate (0: off)
-    advance_gain : float, s^2/rad; ``gamma_t`` of the advance estimate (0: off)
+    advance_gain : float, 1/s; ``gamma_t`` of the advance estimate (0: off)
+    ident_lag : float, s; ``t_lag``, the estimates read the torque ``t_adv + t_lag`` back
     air_path_lead : float, s; ``L`` of the direction-dependent advance (0: off)
     n : None (one engine, floats) or number of draws
     """
@@ -171,6 +157,8 @@ class SpeedSurface:
     #: The inertia estimate's noise filter [s] and its normalisation ``z0`` [rad/s^2].
     IDENT_TIME_CONSTANT = 0.03
     IDENT_Z0 = 20.0
+    #: The advance estimate's normalisation [rad/s^3]: ``IDENT_Z0`` at 2 Hz.
+    IDENT_JERK0 = 2.0 * math.pi * 2.0 * IDENT_Z0
     #: The estimates learn only from references slower than this [Hz]: the engine's torque
     #: follows rising air on the fuel path and falling air on the air path, about 30 ms apart
     #: (``python -m throttle_core.teststand``), so the phase from torque to acceleration is
@@ -205,6 +193,7 @@ class SpeedSurface:
         integral_gain=0.0,
         inertia_gain=0.0,
         advance_gain=0.0,
+        ident_lag=0.0,
         air_path_lead=0.0,
         n=None,
     ):
@@ -228,6 +217,7 @@ class SpeedSurface:
             integral_gain=integral_gain,
             inertia_gain=inertia_gain,
             advance_gain=advance_gain,
+            ident_lag=ident_lag,
             air_path_lead=air_path_lead,
         )
         self.reset()
@@ -247,6 +237,7 @@ class SpeedSurface:
         integral_gain,
         inertia_gain=0.0,
         advance_gain=0.0,
+        ident_lag=0.0,
         air_path_lead=0.0,
     ):
         """Set the gains and the model (live); the filter, history and estimates carry on."""
@@ -264,6 +255,7 @@ class SpeedSurface:
         self.integral_gain = float(integral_gain)
         self.inertia_gain = float(inertia_gain)
         self.advance_gain = float(advance_gain)
+        self.ident_lag = float(ident_lag)
         self.air_path_lead = float(air_path_lead)
         if hasattr(self, "integral"):
             if self.integral_gain == 0.0:
@@ -281,7 +273,6 @@ class SpeedSurface:
         # the identified J_e/C_t [kg m^2]: the inertia in the map's torque units
         self.inertia_ratio = self.xp.full(self.inertia)
         self.advance_offset = self.xp.full(0.0)
-        self._xi_advance = LoopResponse(self.xp, self.lambda1, self.sample_period)
         self._torques: list = []
         self._last_speed = None
         tau = self._ref_filter.time_constant
@@ -308,7 +299,7 @@ class SpeedSurface:
             + self.advance_offset
         )
 
-    def update(self, speed, speed_des, accel_des, ct_hat, preview=None, jerk=None) -> dict:
+    def update(self, speed, speed_des, accel_des, ct_hat, preview=None) -> dict:
         """One sample of the speed surface.
 
         Parameters
@@ -319,7 +310,6 @@ class SpeedSurface:
         preview : (Table1D of acceleration [rad/s^2] against offset [s]) or None
             The reference's desired acceleration at ``t + offset``; needed in
             ``preview`` mode (without it the surface falls back to eq 22).
-        jerk : the reference's jerk now [rad/s^3], for the advance estimate (None: not adapted)
 
         Returns
         -------
@@ -366,16 +356,8 @@ class SpeedSurface:
             self.integral = xp.where(saturated, self.integral, self.integral + h * s1)
         loop_delay = xp.to_float(t_adv)  # the loop delay in samples is one number for a batch
         slow = band == "slow"
-        if self.inertia_gain > 0.0 and slow:
-            self._identify_inertia(
-                speed, torque_des / ct_hat, accel_des, loop_delay, saturated, ct_hat
-            )
-        if self.advance_gain > 0.0 and jerk is not None and slow:
-            xi = self._xi_advance.update(jerk, loop_delay)
-            step = xp.where(saturated, 0.0, -self.advance_gain * h * s1 * xi)
-            self.advance_offset = xp.clip(
-                self.advance_offset + step, -self.ADVANCE_SPAN, self.ADVANCE_SPAN
-            )
+        if (self.inertia_gain > 0.0 or self.advance_gain > 0.0) and slow:
+            self._identify(speed, torque_des / ct_hat, accel_des, loop_delay, saturated, ct_hat)
         return {
             "s1_rad_s": s1,
             "accel_used_rad_s2": accel,
@@ -423,35 +405,51 @@ class SpeedSurface:
             self._band = side
         return self._band
 
-    def _identify_inertia(self, speed, torque_map, accel_des, loop_delay, saturated, ct_hat):
-        """One step of the inertia estimate (module docstring): filtered equation error.
+    def _identify(self, speed, torque_map, accel_des, loop_delay, saturated, ct_hat):
+        """One step of the inertia and advance estimates (module docstring): the filtered
+        equation error of ``J*dw/dt = T(t - t_adv) - T_L``, the torque read ``t_adv`` back
+        between samples.
 
         In the map's torque units: the engine makes ``C_t*T_map``, so ``J*dw/dt = C_t*T_map -
         T_L`` and the regression of the acceleration on ``T_map - T_L/C_t_hat`` identifies
-        ``J/C_t``, whatever the C_t estimate is doing meanwhile.
+        ``J/C_t``, whatever the C_t estimate is doing meanwhile.  A loop delay longer than
+        ``t_adv`` by ``d`` leaves the error ``-d*dT/dt``, ``dT/dt`` about ``J/C_t`` times the
+        reference's jerk ``t_adv`` earlier: the advance's gradient takes the filtered jerk as
+        its instrument (orthogonal to the acceleration's at a sine).
         """
         xp, h = self.xp, self.sample_period
         self._torques.append(torque_map)
         if len(self._torques) > 64:
             del self._torques[0]
-        d = min(max(int(round(loop_delay / h)), 0), len(self._torques) - 1)
-        delayed = self._torques[-1 - d]
+        x = min(max((loop_delay + self.ident_lag) / h, 0.0), len(self._torques) - 2.0)
+        d = int(x)
+        frac = x - d
+        if d + 1 < len(self._torques):
+            delayed = (1.0 - frac) * self._torques[-1 - d] + frac * self._torques[-2 - d]
+        else:
+            delayed = self._torques[0]
         last, self._last_speed = self._last_speed, speed
         if last is None:
             return
         f = self._ident
         accel = f["accel"][0].update((speed - last) / h)  # speed is already the filtered one
         torque = f["torque"][1].update(f["torque"][0].update(delayed))
+        z_last = f["instrument"][1].value
         z = f["instrument"][1].update(f["instrument"][0].update(accel_des))
-        if len(self._torques) <= d + 1:
+        if len(self._torques) <= d + 2:
             return  # not a full loop delay of history yet
         r = self.inertia_ratio
-        eps = r * accel - (torque - self.load_torque / ct_hat)
-        step = -self.inertia_gain * h * eps * z / (r * (self.IDENT_Z0**2 + z * z))
-        lo, hi = self.INERTIA_BOUNDS
-        self.inertia_ratio = xp.clip(
-            r + xp.where(saturated, 0.0, step), lo * self.inertia, hi * self.inertia
-        )
+        eps = xp.where(saturated, 0.0, r * accel - (torque - self.load_torque / ct_hat))
+        if self.inertia_gain > 0.0:
+            step = -self.inertia_gain * h * eps * z / (r * (self.IDENT_Z0**2 + z * z))
+            lo, hi = self.INERTIA_BOUNDS
+            self.inertia_ratio = xp.clip(r + step, lo * self.inertia, hi * self.inertia)
+        if self.advance_gain > 0.0 and z_last is not None:
+            zj = (z - z_last) / h  # the filtered reference's jerk
+            step = -self.advance_gain * h * eps * zj / (r * (self.IDENT_JERK0**2 + zj * zj))
+            self.advance_offset = xp.clip(
+                self.advance_offset + step, -self.ADVANCE_SPAN, self.ADVANCE_SPAN
+            )
 
 
 class ManifoldMassSurface:
