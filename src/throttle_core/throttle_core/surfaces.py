@@ -415,7 +415,9 @@ class SpeedSurface:
         ``J/C_t``, whatever the C_t estimate is doing meanwhile.  A loop delay longer than
         ``t_adv`` by ``d`` leaves the error ``-d*dT/dt``, ``dT/dt`` about ``J/C_t`` times the
         reference's jerk ``t_adv`` earlier: the advance's gradient takes the filtered jerk as
-        its instrument (orthogonal to the acceleration's at a sine).
+        its instrument (orthogonal to the acceleration's at a sine).  A batch reads every
+        draw's torque at the first draw's delay (``loop_delay`` is one number), so with the
+        advance estimate on, a batch's other draws are read at a delay that is not their own.
         """
         xp, h = self.xp, self.sample_period
         self._torques.append(torque_map)
