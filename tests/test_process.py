@@ -1,12 +1,6 @@
-"""The node processes: the exit (waiting for the subscribers' acknowledgements, no ROS graph) and
-the container's shared clock (a private domain)."""
+"""The node processes' exit: waiting for the subscribers' acknowledgements (no ROS graph)."""
 
-import rclpy
-from rclpy.parameter import Parameter
-from rosgraph_msgs.msg import Clock
-
-from rosutil import Ros
-from throttle_nodes.process import ACK_WAIT_S, share_clock, wait_for_acks
+from throttle_nodes.process import ACK_WAIT_S, wait_for_acks
 
 
 class _Writer:
@@ -44,39 +38,3 @@ def test_an_exhausted_budget_asks_no_writer():
     w = _Writer(True)
     assert not wait_for_acks([_Node(w)], budget_s=0.0)
     assert w.timeouts == []
-
-
-def test_a_containers_nodes_share_one_clock_subscription():
-    """Three nodes with ``use_sim_time`` in one context: rclpy gives each its own ``/clock``
-    subscription (3 on the graph); after ``share_clock`` one remains, and a clock message
-    sets every node's clock to its time (12 ms, the lock-step sample period)."""
-    ros = Ros()
-    try:
-        sim = [Parameter("use_sim_time", value=True)]
-        nodes = [
-            ros.add(rclpy.create_node(f"member_{i}", context=ros.context, parameter_overrides=sim))
-            for i in range(3)
-        ]
-        assert ros.spin_until(lambda: ros.node.count_subscribers("/clock") == 3)
-        assert share_clock(nodes)
-        assert ros.spin_until(lambda: ros.node.count_subscribers("/clock") == 1)
-        pub = ros.node.create_publisher(Clock, "/clock", 10)
-        msg = Clock()
-        msg.clock.nanosec = 12_000_000
-
-        def all_set():
-            pub.publish(msg)
-            return all(n.get_clock().now().nanoseconds == 12_000_000 for n in nodes)
-
-        assert ros.spin_until(all_set)
-    finally:
-        ros.close()
-
-
-def test_one_node_keeps_its_own_clock_subscription():
-    """A process of one node has nothing to share: ``share_clock`` leaves it alone."""
-
-    class _Plain:
-        _time_source = None
-
-    assert not share_clock([_Plain()])
