@@ -40,9 +40,12 @@ def run_graph(folder, extra=None, domain=None, **kwargs):
     )
     result = runner.run(timeout_s=180)
     assert result.ok, result.failures
+    # the first sample came when every node was ready, not when the plant's start-up timeout
+    # gave up on one (a gate that counts what the graph no longer has waits it out every run)
+    log = result.plant_log.read_text()
+    assert "started before the graph was ready" not in log, log[-800:]
     if runner.lockstep:
         # lock-step is deterministic only if every command came before the plant's timeout
-        log = result.plant_log.read_text()
         assert ", 0 without a command in time" in log, log[-500:]
     return read_bag(result.bag)
 
