@@ -17,10 +17,10 @@
       advance_gain: 1.0         # gamma_t [1/s]: the advance identified from the engine's response
                                 # (the same equation error, the reference's jerk its instrument);
                                 # delay +10 ms at 3 Hz: 27.7 -> 20.9 rpm worst peak over 10 seeds,
-                                # RMS 10.5 -> 5.8 (0.7 and 2.0 were no better)
+                                # RMS 10.5 -> 5.8 (0.7, 1.5, 2.0: within the seeds' spread)
       ident_lag_s: 0.004        # the estimates read the torque 4 ms beyond the advance: where the
                                 # equation error's jerk part crosses zero on the test stand as
-                                # calibrated (3.75-4.5 ms; 3 and 5 ms were no better)
+                                # calibrated (3.75-4.5 ms; 3, 3.5, 5 ms: within the spread)
       air_path_lead_s: 0.02     # a falling charge reaches the torque ~30 ms before a rising one
 # and the C_t adaptation's rate scaled by (Ct_hat/C_t nominal)^2 (throttle_core/adaptation.py):
 # the paper's law rings up with the speed loop when C_t is 50 % low.
