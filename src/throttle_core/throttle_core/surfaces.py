@@ -45,10 +45,10 @@ parameter that is zero (off, the paper's law) by default:
   the estimate settles 4-5 ms later for 10 ms more latency.  ``t_lag``
   (``ident_lag_s``) is the part of the delay from the demand to the
   acceleration that the best-tracking advance leaves out, measured where
-  ``t_adv`` was calibrated: on
-  the test stand the estimate's equation error crosses zero 3.75-4.5 ms
-  beyond the calibrated advance (3 Hz, seed 1).  Projected to ``t_adv +/-
-  30 ms``, frozen while the torque demand saturates.  (An earlier law
+  ``t_adv`` was calibrated: on the test stand the estimate's equation error
+  crosses zero 3.75-4.5 ms beyond the calibrated advance (3 Hz, seed 1).
+  Projected to ``t_adv +/- 30 ms``, frozen while the torque demand
+  saturates.  (An earlier law
   correlated ``S1`` with the modelled loop's response to the jerk; beside
   the inertia estimate it settled biased and stayed off.)
 * a direction-dependent advance (``air_path_lead``, ``L``): a port-injected
