@@ -48,9 +48,9 @@ parameter that is zero (off, the paper's law) by default:
   ``t_adv`` was calibrated: on the test stand the estimate's equation error
   crosses zero 3.75-4.5 ms beyond the calibrated advance (3 Hz, seed 1).
   Projected to ``t_adv +/- 30 ms``, frozen while the torque demand
-  saturates.  (An earlier law
-  correlated ``S1`` with the modelled loop's response to the jerk; beside
-  the inertia estimate it settled biased and stayed off.)
+  saturates.  (An earlier law correlated ``S1`` with the modelled loop's
+  response to the jerk; beside the inertia estimate it settled biased and
+  stayed off.)
 * a direction-dependent advance (``air_path_lead``, ``L``): a port-injected
   engine burns ``min(fuel, air/AFR)``, and its fuel was metered from the air
   one fuel path earlier, so its torque follows a rising charge late (lean,
@@ -423,13 +423,12 @@ class SpeedSurface:
         self._torques.append(torque_map)
         if len(self._torques) > 64:
             del self._torques[0]
+        # x <= len - 2 keeps both reads in the history (one sample of it: d = -1, frac 0, the
+        # one torque twice)
         x = min(max((loop_delay + self.ident_lag) / h, 0.0), len(self._torques) - 2.0)
         d = int(x)
         frac = x - d
-        if d + 1 < len(self._torques):
-            delayed = (1.0 - frac) * self._torques[-1 - d] + frac * self._torques[-2 - d]
-        else:
-            delayed = self._torques[0]
+        delayed = (1.0 - frac) * self._torques[-1 - d] + frac * self._torques[-2 - d]
         last, self._last_speed = self._last_speed, speed
         if last is None:
             return
