@@ -1,6 +1,12 @@
-"""The node processes' exit: waiting for the subscribers' acknowledgements (no ROS graph)."""
+"""The node processes: the exit (waiting for the subscribers' acknowledgements, no ROS graph) and
+the container's shared clock (a private domain)."""
 
-from throttle_nodes.process import ACK_WAIT_S, wait_for_acks
+import rclpy
+from rclpy.parameter import Parameter
+from rosgraph_msgs.msg import Clock
+
+from rosutil import Ros
+from throttle_nodes.process import ACK_WAIT_S, share_clock, wait_for_acks
 
 
 class _Writer:
@@ -38,3 +44,65 @@ def test_an_exhausted_budget_asks_no_writer():
     w = _Writer(True)
     assert not wait_for_acks([_Node(w)], budget_s=0.0)
     assert w.timeouts == []
+
+
+def test_a_containers_nodes_share_one_clock_subscription():
+    """Three nodes with ``use_sim_time`` in one context: rclpy gives each its own ``/clock``
+    subscription (3 on the graph); after ``share_clock`` one remains, and a clock message
+    sets every node's clock to its time (12 ms, the lock-step sample period)."""
+    ros = Ros()
+    try:
+        sim = [Parameter("use_sim_time", value=True)]
+        nodes = [
+            ros.add(rclpy.create_node(f"member_{i}", context=ros.context, parameter_overrides=sim))
+            for i in range(3)
+        ]
+        assert ros.spin_until(lambda: ros.node.count_subscribers("/clock") == 3)
+        assert share_clock(nodes)
+        assert ros.spin_until(lambda: ros.node.count_subscribers("/clock") == 1)
+        pub = ros.node.create_publisher(Clock, "/clock", 10)
+        msg = Clock()
+        msg.clock.nanosec = 12_000_000
+
+        def all_set():
+            pub.publish(msg)
+            return all(n.get_clock().now().nanoseconds == 12_000_000 for n in nodes)
+
+        assert ros.spin_until(all_set)
+        # every node names the one source that serves it (what its start-gate report counts)
+        assert all(n.clock_source is nodes[0]._time_source for n in nodes)
+    finally:
+        ros.close()
+
+
+def test_one_node_keeps_its_own_clock_subscription():
+    """A process of one node has nothing to share: ``share_clock`` leaves it alone."""
+
+    class _Plain:
+        _time_source = None
+
+    assert not share_clock([_Plain()])
+
+
+def test_the_start_gate_counts_one_clock_reader_per_subscription():
+    """The plant's gate wants its ``/clock`` writer matched by every subscription that serves a
+    clock.  The control grouping: four nodes of one container name its one shared subscription,
+    the recorder its own, the plant its own: 3 readers (with the recorder's recording
+    subscription, ``registry.subscribers``, the writer needs 4 matches, not the 7 that one
+    subscription per node would make); a node that names none counts as one of its own."""
+    from throttle_nodes.engine_plant import EnginePlantNode
+
+    class _Gate:
+        NODE = "plant"
+        start_nodes = ["sensor_filters", "speed_surface", "manifold_surface", "adaptation"]
+        start_nodes += ["recorder"]
+        _reports = {n: {"clock.reader": "host:7:a"} for n in start_nodes[:4]}
+        _reports["recorder"] = {"clock.reader": "host:8:b"}
+
+        def clock_report(self):
+            return {"clock.reader": "host:9:c"}
+
+    gate = _Gate()
+    assert EnginePlantNode.clock_readers(gate) == {"host:7:a", "host:8:b", "host:9:c"}
+    del gate._reports["adaptation"]["clock.reader"]
+    assert len(EnginePlantNode.clock_readers(gate)) == 4  # adaptation's own: node:adaptation

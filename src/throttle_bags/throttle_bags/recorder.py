@@ -161,6 +161,7 @@ class RecorderNode(NodeBase, Node):
             sub = self.subscriptions_by_topic.get(resolved)
             if sub is not None:
                 out[f"heard.{name}"] = sub.get_publisher_count()
+        out.update(self.clock_report())
         return {"inputs_connected": True, **out, "ready": self.bag is not None}
 
     def discovery_callback(self):

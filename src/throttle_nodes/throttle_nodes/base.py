@@ -34,6 +34,8 @@ from __future__ import annotations
 
 import functools
 import math
+import os
+import socket
 import sys
 import time
 import traceback
@@ -316,6 +318,8 @@ class NodeBase:
         self._ready_reported = None
         self._ready_sent = 0.0
         self._first_sample = False
+        # the time source serving this node's clock (a container shares one: process.share_clock)
+        self.clock_source = getattr(self, "_time_source", None)
         self._publisher_guards: dict = {}  # topic -> (expected publishers, reaction)
         self._ambiguous: set = set()
         self._resolved: dict = {}
@@ -550,12 +554,28 @@ class NodeBase:
                 if sub is not None
                 else self.count_publishers(self.resolve_topic_name(topic))
             )
-        out = {"inputs_connected": all(v > 0 for v in out.values()), **out}
+        out.update(self.clock_report())
+        out = {"inputs_connected": all(v > 0 for k, v in out.items() if k != "clock.reader"), **out}
         for topic, pub in getattr(self, "_publishers_by_topic", {}).items():
             if TOPICS[topic].relative or topic == itf.CLOCK:
                 out[f"matched.{topic}"] = pub.get_subscription_count()
         out["ready"] = out["inputs_connected"] and self.is_ready()
         return out
+
+    def clock_report(self) -> dict:
+        """In lock-step, the ``/clock`` subscription serving this node's clock: the publishers
+        it has matched (``clock.heard``) and a name for it (``clock.reader``: host, process,
+        object), the same for every node it serves; the plant's start gate wants its ``/clock``
+        writer matched by as many readers as the nodes name.  Empty in real time (no
+        ``/clock``), and where rclpy keeps the subscription elsewhere than
+        ``TimeSource._clock_sub`` (7.1)."""
+        sub = getattr(self.clock_source, "_clock_sub", None) if self.lockstep else None
+        if sub is None:
+            return {}
+        return {
+            "clock.heard": sub.get_publisher_count(),
+            "clock.reader": f"{socket.gethostname()}:{os.getpid()}:{id(sub):x}",
+        }
 
     def is_ready(self) -> bool:
         """Beyond connected inputs: is the node ready for the first sample (managed: active)?"""

@@ -200,6 +200,8 @@ class EnginePlantNode(NodeBase, LifecycleNode):
                 need = len(registry.subscribers(topic, names))
                 if key in report and int(report[key]) < need:
                     missing.append(f"{name}: {topic} matched {report[key]} of {need}")
+            if int(report.get("clock.heard", 1)) < 1:
+                missing.append(f"{name}: its clock hears no {itf.CLOCK}")
             for key, value in report.items():
                 topic = key.partition("heard.")[2]
                 if not key.startswith("heard.") or topic == itf.DIAGNOSTICS:
@@ -208,16 +210,26 @@ class EnginePlantNode(NodeBase, LifecycleNode):
                 if int(value) < need:
                     missing.append(f"{name}: hears {value} of {need} publishers on {topic}")
         for topic, pub in self._publishers_by_topic.items():
-            need = (
-                len(self.start_nodes) + 1
-                if topic == itf.CLOCK
-                else len(registry.subscribers(topic, names))
-            )
+            need = len(registry.subscribers(topic, names))
+            if topic == itf.CLOCK:
+                need += len(self.clock_readers())
             if pub.get_subscription_count() < need:
                 missing.append(f"{topic} matched {pub.get_subscription_count()} of {need}")
         if self._paced and self._input_subs[itf.PROGRESS].get_publisher_count() < 1:
             missing.append(f"{itf.PROGRESS} not heard")
         return missing
+
+    def clock_readers(self) -> set[str]:
+        """The ``/clock`` subscriptions that serve the graph's clocks: one per start node and
+        one of this node, except where nodes name the same one (a container shares one,
+        ``process.share_clock``); a node that names none counts as one of its own.  (The
+        recorder's recording subscription comes on top: ``registry.subscribers``.)"""
+        own = self.clock_report().get("clock.reader", f"node:{self.NODE}")
+        readers = {own}
+        for name in self.start_nodes:
+            report = self._reports.get(name) or {}
+            readers.add(report.get("clock.reader", f"node:{name}"))
+        return readers
 
     def _gate_callback(self):
         missing = self.gate_missing() if self.start_nodes else []

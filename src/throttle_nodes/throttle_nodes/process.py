@@ -14,7 +14,8 @@ with status 2 and one line.
 component container it hosts several of the graph's nodes, named by
 ``--nodes a,b,c``, in one process, on one executor.  The nodes stay separate
 classes with their own names, parameters and topics; only the process is
-shared (and the per-sample hops become in-process deliveries).
+shared (and the per-sample hops become in-process deliveries), and with it
+one ``/clock`` subscription (:func:`share_clock`).
 """
 
 from __future__ import annotations
@@ -168,6 +169,35 @@ def wait_for_acks(nodes, budget_s: float = ACK_WAIT_S) -> bool:
     return True
 
 
+def share_clock(nodes) -> bool:
+    """One ``/clock`` subscription for the nodes of a process, not one per node.
+
+    With ``use_sim_time`` every rclpy node's time source subscribes to
+    ``/clock``, so a container of five nodes took each lock-step sample's
+    clock message five times, each a Python callback ahead of the sample's
+    sensor messages on the one executor.  Here the first node's time source
+    serves every node's clock (rclpy's ``TimeSource.attach_clock``), the
+    others' subscriptions go (``detach_node``), and each node's
+    ``clock_source`` names the source that serves it (its start-gate report
+    counts that source's subscription, :meth:`NodeBase.clock_reader`).
+    ``use_sim_time`` is fixed at start (``base.FIXED_AT_START``), so no
+    detached source is asked to switch later.  rclpy 7.1 keeps a node's time
+    source in ``Node._time_source``, with no public accessor; where that is
+    not so, each node keeps its own subscription and this returns False.
+    """
+    sources = [getattr(node, "_time_source", None) for node in nodes]
+    if len(nodes) < 2 or not all(
+        hasattr(s, "detach_node") and hasattr(s, "attach_clock") for s in sources
+    ):
+        return False
+    for node, source in zip(nodes[1:], sources[1:]):
+        source.detach_node()
+        sources[0].attach_clock(node.get_clock())
+    for node in nodes:
+        node.clock_source = sources[0]
+    return True
+
+
 def run(classes, args=None) -> int:
     """Create ``classes`` (node classes) in one process and spin them; return the exit status."""
     args = list(sys.argv if args is None else args)
@@ -188,6 +218,7 @@ def run(classes, args=None) -> int:
             node = cls(param_files=files)
             nodes.append(node)
             executor.add_node(node)
+        share_clock(nodes)
         # everything allocated at start-up moves out of the collector's way: later collections
         # scan only what the samples allocate, which is little and short-lived
         gc.collect()
