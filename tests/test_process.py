@@ -1,5 +1,5 @@
-"""The node processes: the exit (waiting for the subscribers' acknowledgements, no ROS graph) and
-the container's shared clock (a private domain)."""
+"""The node processes: the exit (waiting for the subscribers' acknowledgements, no ROS graph), the
+container's shared clock (a private domain) and the plant's start gate that counts its readers."""
 
 import rclpy
 from rclpy.parameter import Parameter
@@ -82,6 +82,59 @@ def test_one_node_keeps_its_own_clock_subscription():
         _time_source = None
 
     assert not share_clock([_Plain()])
+
+
+class _Gate:
+    """The plant's start-gate state without a ROS graph (its own outputs left out)."""
+
+    NODE = "plant"
+    _publishers_by_topic: dict = {}
+    _paced = False
+
+    def __init__(self, start_nodes, reports):
+        self.start_nodes, self._reports = list(start_nodes), reports
+
+    def clock_report(self):
+        return {"clock.reader": "host:9:c"}
+
+    def clock_readers(self):
+        from throttle_nodes.engine_plant import EnginePlantNode
+
+        return EnginePlantNode.clock_readers(self)
+
+
+def test_a_malformed_report_holds_the_gate_and_a_full_one_opens_it():
+    """With the adaptation the only start node, its report as the node sends it opens the gate
+    (its inputs' publishers heard, its writer matched, its clock hearing the plant).  The same
+    report with one count that is not a whole number (a foreign publisher on /diagnostics)
+    holds the gate and says which node's report it was; ``int()`` raised there, out of the
+    gate's timer, and stopped the plant."""
+    from throttle_nodes.engine_plant import EnginePlantNode
+
+    full = {
+        "ready": "True",
+        "heard.speed_surface/state": "1",
+        "heard.manifold_surface/state": "1",
+        "matched.adaptation/estimates": "3",  # speed surface, manifold surface, recorder
+        "clock.heard": "1",
+        "clock.reader": "host:7:a",
+    }
+    names = ["adaptation", "speed_surface", "manifold_surface", "recorder"]
+    assert EnginePlantNode.gate_missing(_Gate(["adaptation"], {"adaptation": full})) == []
+    malformed = {
+        "heard.speed_surface/state": "one",
+        "clock.heard": "",
+        "matched.adaptation/estimates": "3.5",
+    }
+    for key, bad in malformed.items():
+        report = {**full, key: bad}
+        missing = EnginePlantNode.gate_missing(_Gate(["adaptation"], {"adaptation": report}))
+        assert len(missing) == 1 and missing[0].startswith("adaptation: "), (key, missing)
+    # the counts are of the graph's nodes among those named: with the three readers named,
+    # two matched leaves the estimates' writer short
+    short = {**full, "matched.adaptation/estimates": "2"}
+    missing = EnginePlantNode.gate_missing(_Gate(names, {"adaptation": short}))
+    assert "adaptation: adaptation/estimates matched 2 of 3" in missing
 
 
 def test_the_start_gate_counts_one_clock_reader_per_subscription():

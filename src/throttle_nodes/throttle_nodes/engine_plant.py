@@ -69,6 +69,15 @@ SENSORS = (
 )
 
 
+def _count(value) -> int:
+    """A count of a start-gate report; -1 for one that is not a whole number: a malformed (or
+    foreign) report on ``/diagnostics`` holds the gate, it does not stop the plant."""
+    try:
+        return int(value)
+    except (TypeError, ValueError):
+        return -1
+
+
 class EnginePlantNode(NodeBase, LifecycleNode):
     """The plant, sampled every period; see the module docstring."""
 
@@ -198,16 +207,16 @@ class EnginePlantNode(NodeBase, LifecycleNode):
             for topic in registry.NODES[name].outputs:
                 key = f"matched.{topic}"
                 need = len(registry.subscribers(topic, names))
-                if key in report and int(report[key]) < need:
+                if key in report and _count(report[key]) < need:
                     missing.append(f"{name}: {topic} matched {report[key]} of {need}")
-            if int(report.get("clock.heard", 1)) < 1:
+            if _count(report.get("clock.heard", 1)) < 1:
                 missing.append(f"{name}: its clock hears no {itf.CLOCK}")
             for key, value in report.items():
                 topic = key.partition("heard.")[2]
                 if not key.startswith("heard.") or topic == itf.DIAGNOSTICS:
                     continue
                 need = len(registry.publishers(topic, names))
-                if int(value) < need:
+                if _count(value) < need:
                     missing.append(f"{name}: hears {value} of {need} publishers on {topic}")
         for topic, pub in self._publishers_by_topic.items():
             need = len(registry.subscribers(topic, names))
