@@ -37,6 +37,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from throttle_bags.analysis import diagnostics_summary
 from throttle_bags.reader import aligned, read_bag
 from throttle_core.config import default_maps_file, load_scenario
 from throttle_core.maps import MapError
@@ -413,21 +414,24 @@ def cpu_load(folder, grouping, hogs=2, realtime=False):
             p.join()
     data = read_bag(result.bag)
     run = aligned(data)
-    cmd = data["throttle/command"]
     stamps = data["engine/ground_truth"].stamp_ns
-    answer = np.isin(cmd.stamp_ns, stamps)
-    latency = (cmd.receive_ns[answer] - cmd.stamp_ns[answer]) * 1e-9
     ok_rows = np.isfinite(run.speed) & np.isfinite(run.speed_des)
     err = tracking_error(run.t[ok_rows], run.speed[ok_rows], run.speed_des[ok_rows], 1.0)
     armed, why = armed_before(data, int(stamps[-1]) + 1)
+    # the driver's own figures (its last diagnostics): the commands' times as the bag has them
+    # are the recorder's, which runs on the default scheduler beside the busy loops
+    plant = diagnostics_summary(data).get("engine_plant", {})
+    late, samples = plant.get("late"), plant.get("samples")
     return {
         "safe_cmd_ms": math.nan,
         "closed_ms": math.nan,
         "armed": armed,
-        "data_lost": f"{int(np.sum(latency > H))} late of {latency.size}",
+        "data_lost": f"{int(float(late))} late of {int(float(samples))}"
+        if late is not None and samples is not None
+        else "driver's figures not in the bag",
         "pass": bool(result.ok and armed and err["rms_rpm"] < 20.0),  # not numpy's bool (JSON)
-        "note": f"RMS {err['rms_rpm']:.1f} rpm, latency p99 "
-        f"{np.percentile(latency, 99) * 1e3:.1f} ms; {why}",
+        "note": f"RMS {err['rms_rpm']:.1f} rpm, the driver's latency p99 "
+        f"{float(plant.get('latency_p99_ms', 'nan')):.1f} ms; {why}",
     }
 
 
