@@ -179,7 +179,7 @@ def share_clock(nodes) -> bool:
     serves every node's clock (rclpy's ``TimeSource.attach_clock``), the
     others' subscriptions go (``detach_node``), and each node's
     ``clock_source`` names the source that serves it (its start-gate report
-    counts that source's subscription, :meth:`NodeBase.clock_reader`).
+    counts that source's subscription, :meth:`NodeBase.clock_report`).
     ``use_sim_time`` is fixed at start (``base.FIXED_AT_START``), so no
     detached source is asked to switch later.  rclpy 7.1 keeps a node's time
     source in ``Node._time_source``, with no public accessor; where that is
