@@ -143,19 +143,10 @@ def test_the_start_gate_counts_one_clock_reader_per_subscription():
     the recorder its own, the plant its own: 3 readers (with the recorder's recording
     subscription, ``registry.subscribers``, the writer needs 4 matches, not the 7 that one
     subscription per node would make); a node that names none counts as one of its own."""
-    from throttle_nodes.engine_plant import EnginePlantNode
-
-    class _Gate:
-        NODE = "plant"
-        start_nodes = ["sensor_filters", "speed_surface", "manifold_surface", "adaptation"]
-        start_nodes += ["recorder"]
-        _reports = {n: {"clock.reader": "host:7:a"} for n in start_nodes[:4]}
-        _reports["recorder"] = {"clock.reader": "host:8:b"}
-
-        def clock_report(self):
-            return {"clock.reader": "host:9:c"}
-
-    gate = _Gate()
-    assert EnginePlantNode.clock_readers(gate) == {"host:7:a", "host:8:b", "host:9:c"}
-    del gate._reports["adaptation"]["clock.reader"]
-    assert len(EnginePlantNode.clock_readers(gate)) == 4  # adaptation's own: node:adaptation
+    start_nodes = ["sensor_filters", "speed_surface", "manifold_surface", "adaptation", "recorder"]
+    reports = {n: {"clock.reader": "host:7:a"} for n in start_nodes[:4]}
+    reports["recorder"] = {"clock.reader": "host:8:b"}
+    gate = _Gate(start_nodes, reports)
+    assert gate.clock_readers() == {"host:7:a", "host:8:b", "host:9:c"}
+    del reports["adaptation"]["clock.reader"]
+    assert len(gate.clock_readers()) == 4  # adaptation's own: node:adaptation
