@@ -112,7 +112,13 @@ while time.monotonic() < end:
         pub.publish(UInt32(data=len(got)))
     rclpy.spin_once(node, timeout_sec=0.02)
 segments = sum("/dev/shm/fastrtps" in line for line in open("/proc/self/maps"))
-print(json.dumps({"told": told, "segments": segments, "received": len(got)}))
+print(json.dumps({"told": told, "segments": segments, "received": len(got)}), flush=True)
+# closed as the node processes close (throttle_nodes.process): the node and the context, then
+# os._exit, not the interpreter's finalization (a tool that had printed its counts once hung
+# there past the test's 30 s)
+node.destroy_node()
+rclpy.try_shutdown()
+os._exit(0)
 """
 
 
