@@ -15,6 +15,7 @@ from throttle_core import ops
 from throttle_core.config import default_maps_file
 from throttle_core.maps import EngineMaps
 from throttle_core.registry import TOPICS
+from throttle_core.timing import WARN
 from throttle_core.units import R_AIR
 from throttle_nodes import interfaces as itf, lifecycle_manager
 from throttle_nodes.adaptation import AdaptationNode
@@ -434,6 +435,58 @@ def test_actuator_holds_on_a_short_silence_and_trips_on_a_long_one(ros):
     assert node.core.supervisor.trips == 1
     # the watchdog drove the plate to the safe angle meanwhile; latched: a valid sample stays there
     assert sample() == pytest.approx(0.926, abs=1e-9) and not node.core.supervisor.enabled
+
+
+def test_estimates_are_stale_only_when_the_samples_have_left_them_behind(ros):
+    """The adaptation's estimates after sample k arrive after k's command and serve from k+1, so
+    one period behind the newest sample is fresh.  Real time, defaults: they are stale (a WARN
+    naming them) once the newest sample is more than the watchdog's 3 periods (36 ms) ahead of
+    them: samples go on without estimates until one is over 4 periods ahead.  A clock that moved
+    on with no sample at all is not theirs to report: after a 0.1 s silence the estimates are 8
+    periods older than the clock but behind no sample, and the health names the watchdog's hold
+    (the check against the clock said "estimates stale" for every stall of the node's own
+    process: 35 checks in one 30 s run of the graph, against 0 behind a sample)."""
+    node = ros.add(ManifoldSurfaceNode(context=ros.context))
+    feed = Feed(ros, node)
+    cmds = feed.collect("throttle/command")
+    node.trigger_configure()
+    node.trigger_activate()
+    period = node.period_ns
+    estimates = {
+        "ct_hat": float("nan"),
+        "max_hat_kg_s": node.params["model.max_kg_s"],
+        "mean_flow_in_des_kg_s": float("nan"),
+    }
+
+    def sample(with_estimates=True):
+        """A sample stamped now (the estimates, if sent, one period before it); its stamp and
+        the health after the next watchdog check (a quarter period)."""
+        stamp = feed.now()
+        if with_estimates:
+            feed.send("adaptation/estimates", stamp - period, estimates)
+            ros.spin_until(lambda: False, 0.002)
+        count = len(cmds)
+        manifold_sample(feed, stamp, 0.0028)
+        assert ros.spin_until(lambda: len(cmds) > count)
+        ros.spin_until(lambda: False, 0.004)
+        return stamp, node.health()
+
+    for _ in range(3):
+        first, (level, message) = sample()
+        assert "stale" not in message, message
+    newest = first
+    while newest - (first - period) <= 4 * period:
+        ros.spin_until(lambda: False, 0.008)
+        newest, (level, message) = sample(with_estimates=False)
+    behind = int(message.split("(")[1].split()[0]) if "(" in message else 0
+    assert level == WARN and message.startswith("adaptation/estimates stale ("), message
+    assert behind >= 4
+    _, (level, message) = sample()
+    assert "stale" not in message, message
+    ros.spin_until(lambda: False, 0.1)
+    level, message = node.health()
+    assert node.core.supervisor.state == "held"
+    assert "estimates" not in message and "held" in message, message
 
 
 def test_a_sample_older_than_a_safe_command_is_refused(ros):

@@ -33,7 +33,9 @@ input is stale it publishes the safe command every period, stamped now; a
 sample stamped at or before a command already sent is then refused ("older
 than the last command"), so commands leave in stamp order and the driver never
 takes an older decision over a newer one.
-Lost adaptation estimates are a WARN: the surfaces go on with the last ones.
+Lost adaptation estimates are a WARN: the surfaces go on with the last ones.  They are
+lost when the newest sample is more than the watchdog timeout ahead of them (not the clock:
+a node that was stalled itself finds every input old but none of them behind).
 """
 
 from __future__ import annotations
@@ -215,6 +217,17 @@ class ActuatorNode(CoreNode, LifecycleNode):
                 self._last_safe_ns = now
                 self.publish_outputs(now, self.core.safe_outputs())
         self._condition = None
+        newest = self.watchdog.newest
         for topic, lagged in self.sampler.inputs.items():
-            if lagged.stamp is not None and now - lagged.stamp > self.watchdog.timeout_ns:
-                self._condition = (WARN, f"{topic} stale: the last estimates are used (frozen)")
+            # judged against the newest sample, not the clock: estimates for sample k arrive
+            # after its command, so they are one period behind at best, and a check that ran
+            # late (its node stalled) finds every input old but none of them behind
+            if lagged.stamp is None or newest is None:
+                continue
+            behind = newest - lagged.stamp
+            if behind > self.watchdog.timeout_ns:
+                self._condition = (
+                    WARN,
+                    f"{topic} stale ({behind / self.period_ns:.0f} periods behind the newest "
+                    "sample): the last estimates are used (frozen)",
+                )
