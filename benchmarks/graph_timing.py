@@ -13,7 +13,9 @@ own figures (its final ``/diagnostics``, over the whole run) and the bag:
 * rate and period jitter of the samples, the longest gap between two;
 * sensor-to-throttle latency (the plant publishing sample k to the plant
   receiving its command): median, p99, max, and the commands later than one
-  period;
+  period, a command that never came among them (lost, or its sample refused on the
+  way as too old; it is slower than every answer in the percentiles, so one makes the
+  maximum infinite);
 * actuator trips and engine stalls (a run that tripped is a false trip: no
   fault was injected);
 * CPU per process, % of one core;
@@ -121,6 +123,8 @@ def realtime_run(grouping, realtime, load, seconds, folder) -> dict:
         "latency_p99_ms": float(plant.get("latency_p99_ms", "nan")),
         "latency_max_ms": float(plant.get("latency_max_ms", "nan")),
         "late": int(plant.get("late", -1)),
+        "unanswered": int(plant.get("unanswered", -1)),
+        "missed_ticks": int(plant.get("missed_commands", -1)),
         "samples": int(stamps.size),
         "trips": health["trips"],
         "holds": health["holds"],
@@ -165,7 +169,7 @@ def _median_rows(rows, keys):
                 and field not in keys
             ):
                 merged[field] = statistics.median(m[field] for m in members)
-        for summed in ("trips", "holds", "held_ms"):
+        for summed in ("trips", "holds", "held_ms", "unanswered"):
             if summed in merged:
                 merged[summed] = sum(m[summed] for m in members)
         merged["runs"] = len(members)
@@ -181,7 +185,7 @@ def markdown(results) -> str:
         "",
     ]
     heads = ["grouping", "realtime", "load", "rate [Hz]", "jitter [ms]", "longest gap [ms]"]
-    heads += ["latency median / p99 / max [ms]", "late (> 12 ms)", "false trips"]
+    heads += ["latency median / p99 / max [ms]", "late (> 12 ms, or never)", "false trips"]
     heads += ["holds (plate safe) [ms]", "CPU % (largest process)"]
     cells = []
     for r in results["realtime"]:
@@ -192,7 +196,8 @@ def markdown(results) -> str:
             + [
                 f"{r['latency_median_ms']:.2f} / {r['latency_p99_ms']:.2f} / "
                 f"{r['latency_max_ms']:.1f}",
-                f"{r['late']:g} of {r['samples']:g}",
+                f"{r['late']:g} of {r['samples']:g}"
+                + (f" ({r['unanswered']:g} never)" if r.get("unanswered", 0) > 0 else ""),
                 r["trips"],
                 f"{r['holds']} ({r['held_ms']:.0f})",
                 f"{cpu[0]} {cpu[1]:.0f}",

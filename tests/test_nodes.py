@@ -489,6 +489,53 @@ def test_estimates_are_stale_only_when_the_samples_have_left_them_behind(ros):
     assert "estimates" not in message and "held" in message, message
 
 
+def test_the_plant_times_late_commands_and_counts_unanswered_samples(ros):
+    """Real time, 0.6 s: 50 samples.  A responder answers each sample's throttle position with
+    the plate it measured, at once, except sample 10, answered 30 ms after it (2.5 periods:
+    after the next tick, so missed there, and refused by the driver as older than sample 11's
+    command, but timed), and sample 20, never answered.  At the run's end both samples are
+    late and listed by stamp, 20 is the one unanswered (its command never came), and the
+    maximum latency is infinite for it.  (Before, the plant timed only a command that came
+    before the next tick: neither counted as late, and the run reported 0 late.)"""
+    from throttle_nodes.engine_plant import EnginePlantNode
+
+    plant = ros.add(
+        EnginePlantNode(
+            context=ros.context, parameter_overrides=[Parameter("duration_s", value=0.6)]
+        )
+    )
+    feed = Feed(ros)
+    positions = feed.collect("engine/throttle_position")
+    command = itf.codec("throttle/command")
+    publisher = ros.node.create_publisher(
+        command.msg_class, "throttle/command", itf.topic_qos("throttle/command")
+    )
+    assert ros.spin_until(lambda: publisher.get_subscription_count() > 0, 5.0)
+    plant.trigger_configure()
+    plant.trigger_activate()
+    due, answered = [], 0
+
+    def respond():
+        nonlocal answered
+        for stamp, values in positions[answered:]:
+            if answered == 10:
+                due.append((time.monotonic() + 0.030, stamp, values["plate_rad"]))
+            elif answered != 20:
+                publisher.publish(command.encode(stamp, {"plate_rad": values["plate_rad"]}))
+            answered += 1
+        while due and time.monotonic() >= due[0][0]:
+            _, stamp, plate = due.pop(0)
+            publisher.publish(command.encode(stamp, {"plate_rad": plate}))
+        return plant.samples is not None and plant.k >= plant.samples
+
+    assert ros.spin_until(respond, 10.0)
+    late = plant.stats.late_stamps
+    assert positions[10][0] in late and positions[20][0] in late
+    assert plant.stats.never >= 1 and positions[20][0] in late
+    assert plant.missed >= 2
+    assert plant.stats.values()["latency_max_ms"] == float("inf")
+
+
 def test_a_sample_older_than_a_safe_command_is_refused(ros):
     """Commands leave in stamp order.  A hold sends the safe angle stamped now (T); a sample
     stamped before T that arrives later (the graph was stalled) is refused, "older than the

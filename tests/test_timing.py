@@ -8,6 +8,7 @@ from throttle_core.timing import (
     STALE,
     Health,
     LaggedSampler,
+    LoopStats,
     SampleSync,
     StampGate,
     Watchdog,
@@ -124,6 +125,34 @@ def test_watchdog_does_not_blame_its_inputs_for_its_own_lateness():
     assert dog.check(436_000_001)
     dog.feed(600_000_000)
     assert dog.check(600_000_000 + 3 * H + 1_000_000)
+
+
+def test_unanswered_samples_are_late_and_slower_than_every_answer():
+    """100 samples at 83.3 Hz (period 12 ms): 98 answered in 3 ms, one in 20 ms (after the next
+    tick, so late), one never.  Late: 2, the unanswered one's stamp listed.  Percentiles over
+    all 100: the median is the 3 ms bin's upper edge (3.1 ms), the 99th is the 98th + 1 = 99th
+    latency, the 20 ms one (its bin's edge, 20.1 ms); above it only the unanswered sample is
+    left, so p100 and the maximum are infinite.  A second unanswered sample in place of an
+    answer leaves 98 latencies under the p99's 99: it is infinite too."""
+    stats = LoopStats(0.012)
+    for k in range(98):
+        stats.answer(0.003, stamp_ns=k * H)
+    stats.answer(0.020, stamp_ns=98 * H)
+    stats.unanswered(stamp_ns=99 * H)
+    values = stats.values()
+    assert values["late"] == 2 and values["unanswered"] == 1
+    assert values["late_stamps"] == f"{98 * 0.012:.6f} {99 * 0.012:.6f}"
+    assert values["latency_median_ms"] == pytest.approx(3.1)
+    assert values["latency_p99_ms"] == pytest.approx(20.1)
+    assert stats.latency_percentile(100) == float("inf")
+    assert values["latency_max_ms"] == float("inf")
+    worse = LoopStats(0.012)
+    for k in range(97):
+        worse.answer(0.003, stamp_ns=k * H)
+    worse.answer(0.020)
+    worse.unanswered()
+    worse.unanswered()
+    assert worse.values()["latency_p99_ms"] == float("inf") and worse.values()["late"] == 3
 
 
 def test_health_changes_only_on_a_change_of_state():

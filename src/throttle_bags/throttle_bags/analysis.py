@@ -222,7 +222,7 @@ def analyse_run(
         metrics["timing"] = {
             k: float(v)
             for k, v in diag["engine_plant"].items()
-            if k.startswith(("latency", "period", "missed", "samples", "late"))
+            if k.startswith(("latency", "period", "missed", "samples", "late", "unanswered"))
             and k != "late_stamps"  # the late samples' stamps (text), not a figure
         }
     metrics["diagnostics"] = {

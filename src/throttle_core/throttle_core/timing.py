@@ -243,6 +243,11 @@ class LoopStats:
     sample.  The samples of the last ``LATE_LISTED`` late answers are kept by
     their stamps (``late_stamps`` in the diagnostics), so a reader can tell
     when the loop ran late, not only how often.
+
+    A sample that is never answered (:meth:`unanswered`: its command was lost,
+    or refused on the way as too old) is late too, and counts in the latency
+    percentiles above every answer: where more than 1 % of the samples went
+    unanswered the p99 is infinite, and so is the maximum after one.
     """
 
     BIN_S = 1e-4
@@ -258,6 +263,7 @@ class LoopStats:
         self.latency_max = 0.0
         self.samples = 0
         self.late = 0
+        self.never = 0
         self.late_stamps: deque = deque(maxlen=self.LATE_LISTED)
 
     def arrival(self, now: float | None = None):
@@ -271,25 +277,40 @@ class LoopStats:
         ``stamp_ns``: the sample's stamp, kept if the answer was late."""
         self.compute.append(time.monotonic() - started)
         if latency is not None:
-            self.latency_count += 1
-            self.latency_max = max(self.latency_max, latency)
-            self.histogram[min(int(latency / self.BIN_S), self.BINS)] += 1
-            if latency > self.period_s:
-                self.late += 1
-                if stamp_ns is not None:
-                    self.late_stamps.append(int(stamp_ns))
+            self.answer(latency, stamp_ns)
+
+    def answer(self, latency: float, stamp_ns: int | None = None):
+        """A sample was answered ``latency`` [s] after its time."""
+        self.latency_count += 1
+        self.latency_max = max(self.latency_max, latency)
+        self.histogram[min(int(latency / self.BIN_S), self.BINS)] += 1
+        if latency > self.period_s:
+            self._late(stamp_ns)
+
+    def unanswered(self, stamp_ns: int | None = None):
+        """A sample no answer came for: late, and slower than any answer in the percentiles."""
+        self.latency_count += 1
+        self.never += 1
+        self._late(stamp_ns)
+
+    def _late(self, stamp_ns):
+        self.late += 1
+        if stamp_ns is not None:
+            self.late_stamps.append(int(stamp_ns))
 
     def latency_percentile(self, q: float) -> float:
-        """The ``q``-th percentile of the run's latencies [s] (bin upper edge)."""
+        """The ``q``-th percentile of the run's latencies [s] (bin upper edge; the
+        maximum for the top bin; infinite where it falls on unanswered samples)."""
         if not self.latency_count:
             return math.nan
         need = q / 100.0 * self.latency_count
         total = 0
-        for i, n in enumerate(self.histogram):
+        for i, n in enumerate(self.histogram[:-1]):
             total += n
             if total >= need:
                 return (i + 1) * self.BIN_S
-        return self.latency_max
+        total += self.histogram[-1]
+        return self.latency_max if total >= need else math.inf
 
     def values(self) -> dict:
         """The figures for diagnostics (ms)."""
@@ -308,8 +329,9 @@ class LoopStats:
         if self.latency_count:
             out["latency_median_ms"] = self.latency_percentile(50) * 1e3
             out["latency_p99_ms"] = self.latency_percentile(99) * 1e3
-            out["latency_max_ms"] = self.latency_max * 1e3
+            out["latency_max_ms"] = math.inf if self.never else self.latency_max * 1e3
             out["latency_count"] = self.latency_count
+            out["unanswered"] = self.never
         return out
 
 

@@ -38,6 +38,7 @@ truth ``plant.*``, load ``load.*``, noise ``noise.*``, faults ``fault.*``).
 
 from __future__ import annotations
 
+import math
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray
@@ -60,6 +61,9 @@ from .process import main as run_main
 STARTUP_TIMEOUT_S = 60.0
 #: After the last sample: time for the lifecycle manager to deactivate the actuators [s].
 END_GRACE_S = 0.3
+#: A sample with no command this long after it is counted unanswered [s] (the top of the
+#: latency histogram, :class:`throttle_core.timing.LoopStats`).
+UNANSWERED_AFTER_S = 1.0
 SENSORS = (
     "engine/speed",
     "engine/throttle_position",
@@ -116,6 +120,9 @@ class EnginePlantNode(NodeBase, LifecycleNode):
         self._previous_stamp: int | None = None
         self._sample_wall = 0.0
         self._answered = True
+        # samples not answered by the next tick: stamp -> wall time published; a command that
+        # comes later is timed from there, one that never comes (1 s) is counted unanswered
+        self._unanswered: dict[int, float] = {}
         self._waiting_since = time.monotonic()
         self.warm_up()
 
@@ -305,6 +312,9 @@ class EnginePlantNode(NodeBase, LifecycleNode):
         if itf.COMMAND in self._ambiguous:  # latched by _second_commander; counted here
             self.core.driver.reject("second publisher")
             return
+        published = self._unanswered.pop(stamp, None)
+        if published is not None:  # later than the next tick: timed, whatever the driver does
+            self.stats.answer(time.monotonic() - published, stamp)
         now = (
             self._sample_stamp
             if (self.lockstep and self._sample_stamp is not None)
@@ -325,6 +335,8 @@ class EnginePlantNode(NodeBase, LifecycleNode):
         """Integrate one period with the driver's command; the next sample or the end."""
         if not self._answered:
             self.missed += 1
+            self._unanswered[self._sample_stamp] = self._sample_wall
+        self._expire_unanswered(time.monotonic() - UNANSWERED_AFTER_S)
         self.core.advance(
             self._sample_stamp if self.lockstep else self.get_clock().now().nanoseconds
         )
@@ -340,8 +352,10 @@ class EnginePlantNode(NodeBase, LifecycleNode):
         self.k += 1
         if self.samples is not None and self.k >= self.samples:
             self.running = False
+            self._expire_unanswered(math.inf)
             self.get_logger().info(
                 f"run complete: {self.k} samples, {self.missed} without a command in time"
+                f" ({self.stats.never} never answered)"
             )
             self.publish_diagnostics()  # the run's final figures
             # announce the end (the lifecycle manager deactivates the actuators, so no
@@ -352,6 +366,15 @@ class EnginePlantNode(NodeBase, LifecycleNode):
         self._waiting_since = time.monotonic()
         if self.lockstep:
             self._next_sample()
+
+    def _expire_unanswered(self, before: float):
+        """Samples published before ``before`` (monotonic s) and still unanswered never will be."""
+        while self._unanswered:
+            stamp, published = next(iter(self._unanswered.items()))
+            if published >= before:
+                break
+            del self._unanswered[stamp]
+            self.stats.unanswered(stamp)
 
     def _next_sample(self):
         """Lock-step: publish the next sample, unless the recorder is too far behind (then its
