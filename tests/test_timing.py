@@ -153,6 +153,15 @@ def test_unanswered_samples_are_late_and_slower_than_every_answer():
     worse.unanswered()
     worse.unanswered()
     assert worse.values()["latency_p99_ms"] == float("inf") and worse.values()["late"] == 3
+    # an unanswered sample is known late a second after it: the list stays in stamp order
+    listed = LoopStats(0.012)
+    for k in range(LoopStats.LATE_LISTED):
+        listed.answer(0.020, stamp_ns=(100 + k) * H)
+    listed.unanswered(stamp_ns=99 * H)  # older than every listed one: not among the newest
+    listed.unanswered(stamp_ns=(100 + LoopStats.LATE_LISTED // 2) * H + 1)
+    stamps = [round(float(t) / 0.012, 3) for t in listed.values()["late_stamps"].split()]
+    assert stamps == sorted(stamps) and len(stamps) == LoopStats.LATE_LISTED
+    assert stamps[0] == 101 and listed.values()["late"] == LoopStats.LATE_LISTED + 2
 
 
 def test_health_changes_only_on_a_change_of_state():

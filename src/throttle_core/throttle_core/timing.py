@@ -295,8 +295,16 @@ class LoopStats:
 
     def _late(self, stamp_ns):
         self.late += 1
-        if stamp_ns is not None:
-            self.late_stamps.append(int(stamp_ns))
+        if stamp_ns is None:
+            return
+        stamp_ns = int(stamp_ns)
+        if self.late_stamps and stamp_ns < self.late_stamps[-1]:
+            # an unanswered sample is known late only later: the list stays in stamp order,
+            # the newest LATE_LISTED kept
+            kept = sorted([*self.late_stamps, stamp_ns])[-self.LATE_LISTED :]
+            self.late_stamps = deque(kept, maxlen=self.LATE_LISTED)
+        else:
+            self.late_stamps.append(stamp_ns)
 
     def latency_percentile(self, q: float) -> float:
         """The ``q``-th percentile of the run's latencies [s] (bin upper edge; the
