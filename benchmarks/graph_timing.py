@@ -17,7 +17,9 @@ own figures (its final ``/diagnostics``, over the whole run) and the bag:
   way as too old; it is slower than every answer in the percentiles, so one makes the
   maximum infinite);
 * actuator trips and engine stalls (a run that tripped is a false trip: no
-  fault was injected);
+  fault was injected), and how often the throttle driver sprang the plate
+  closed for want of a fresh command (a command two periods late closes it for
+  one period) and for how many periods;
 * CPU per process, % of one core;
 * lock-step: simulated seconds per wall second of the whole run and of the
   sample loop (first sample to last, from the stamps of the plant's log).
@@ -125,6 +127,8 @@ def realtime_run(grouping, realtime, load, seconds, folder) -> dict:
         "late": int(plant.get("late", -1)),
         "unanswered": int(plant.get("unanswered", -1)),
         "missed_ticks": int(plant.get("missed_commands", -1)),
+        "limp_events": int(plant.get("limp_home.events", -1)),
+        "limp_periods": int(plant.get("limp_home.periods", -1)),
         "samples": int(stamps.size),
         "trips": health["trips"],
         "holds": health["holds"],
@@ -169,7 +173,7 @@ def _median_rows(rows, keys):
                 and field not in keys
             ):
                 merged[field] = statistics.median(m[field] for m in members)
-        for summed in ("trips", "holds", "held_ms", "unanswered"):
+        for summed in ("trips", "holds", "held_ms", "unanswered", "limp_events", "limp_periods"):
             if summed in merged:
                 merged[summed] = sum(m[summed] for m in members)
         merged["runs"] = len(members)
@@ -181,12 +185,13 @@ def markdown(results) -> str:
     """The README's timing tables."""
     lines = [
         f"Real time, {results['seconds']:g} s per run, {results['repeats']} run(s) each "
-        "(medians; trips and holds summed):",
+        "(medians; trips, holds, never-answered samples and closed plates summed):",
         "",
     ]
     heads = ["grouping", "realtime", "load", "rate [Hz]", "jitter [ms]", "longest gap [ms]"]
     heads += ["latency median / p99 / max [ms]", "late (> 12 ms, or never)", "false trips"]
-    heads += ["holds (plate safe) [ms]", "CPU % (largest process)"]
+    heads += ["holds (plate safe) [ms]", "driver closed the plate (periods)"]
+    heads += ["CPU % (largest process)"]
     cells = []
     for r in results["realtime"]:
         cpu = max(r["cpu_percent"].items(), key=lambda kv: kv[1]) if r["cpu_percent"] else ("-", 0)
@@ -200,6 +205,7 @@ def markdown(results) -> str:
                 + (f" ({r['unanswered']:g} never)" if r.get("unanswered", 0) > 0 else ""),
                 r["trips"],
                 f"{r['holds']} ({r['held_ms']:.0f})",
+                f"{r.get('limp_events', '-')} ({r.get('limp_periods', '-')})",
                 f"{cpu[0]} {cpu[1]:.0f}",
             ]
         )

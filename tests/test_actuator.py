@@ -98,6 +98,15 @@ def test_driver_springs_closed_without_valid_commands_and_recovers():
     assert driver.tick(4 * H) == CLOSED and driver.limp_home
     assert driver.offer(6 * H, 30 * DEG, 6 * H) is None
     assert driver.tick(6 * H) == pytest.approx(30 * DEG) and not driver.limp_home
+    # counted: one time closed, for the two ticks at 3H and 4H
+    assert (driver.limp_events, driver.limp_ticks) == (1, 2)
+    # a command two periods late (arrives for the tick at 9H, none at 7H and 8H): one more
+    # time closed, for one period (the tick at 8H), then followed again
+    assert driver.tick(7 * H) == pytest.approx(30 * DEG)
+    assert driver.tick(8 * H) == CLOSED
+    assert driver.offer(9 * H, 30 * DEG, 9 * H) is None
+    assert driver.tick(9 * H) == pytest.approx(30 * DEG)
+    assert (driver.limp_events, driver.limp_ticks) == (2, 3)
 
 
 def test_driver_latch_holds_the_plate_closed_until_cleared():

@@ -116,3 +116,46 @@ def test_robustness_map_tiny_measures_the_inertia_error(tmp_path):
     ]
     for text, key in zip(shown, order):
         assert text.startswith("**") == (cells[key]["peak_rpm"] < 20.0), (text, key)
+
+
+def test_timing_table_sums_what_a_run_must_not_hide():
+    """The timing matrix's medians over repeats: rate and latency are medians, while trips,
+    holds, never-answered samples and the driver's closed plates are summed (one run's trip is
+    the row's).  Two runs: 3 and 5 late (median 4), 0 and 2 never answered (2), the plate
+    closed 1 time for 2 periods in the second: the row says "4 of 5000 (2 never)" and
+    "1 (2)"."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(
+        "graph_timing", ROOT / "benchmarks" / "graph_timing.py"
+    )
+    timing = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(timing)
+    base = dict(
+        grouping="control",
+        realtime="off",
+        load="idle",
+        seconds=60.0,
+        rate_hz=83.33,
+        jitter_ms=0.4,
+        longest_gap_ms=20.0,
+        latency_median_ms=3.0,
+        latency_p99_ms=6.0,
+        latency_max_ms=20.0,
+        samples=5000,
+        trips=0,
+        holds=0,
+        held_ms=0.0,
+        cpu_percent={},
+    )
+    runs = [
+        {**base, "late": 3, "unanswered": 0, "limp_events": 0, "limp_periods": 0},
+        {**base, "late": 5, "unanswered": 2, "limp_events": 1, "limp_periods": 2},
+    ]
+    rows = timing._median_rows(runs, ("grouping", "realtime", "load"))
+    assert len(rows) == 1 and rows[0]["late"] == 4 and rows[0]["unanswered"] == 2
+    text = timing.markdown(
+        {"seconds": 60.0, "repeats": 2, "realtime": rows, "lockstep": [], "runs": runs}
+    )
+    line = next(li for li in text.splitlines() if li.startswith("| control"))
+    assert "| 4 of 5000 (2 never) |" in line and "| 1 (2) |" in line

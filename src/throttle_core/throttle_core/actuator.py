@@ -206,6 +206,10 @@ class ThrottleDriver:
         self.accepted = 0
         self.limp_home = False
         self.latched: str | None = None
+        #: times the plate sprang closed, and the periods it spent closed (the run's cost
+        #: of late commands: one command two periods late closes it for one period)
+        self.limp_events = 0
+        self.limp_ticks = 0
 
     def start(self, plate: float, now_ns: int):
         """Begin at the plate's present angle; the timeout runs from ``now_ns``."""
@@ -271,8 +275,11 @@ class ThrottleDriver:
         """
         self.missed = 0 if self.pending is not None else self.missed + 1
         silent = self.last_valid_ns is None or self.missed >= self.silent_ticks - 1e-9
+        was = self.limp_home
         self.limp_home = silent or self.latched is not None
         if self.limp_home:
+            self.limp_events += not was
+            self.limp_ticks += 1
             self.pending = None
             self.applied = self.closed
         elif self.pending is not None:

@@ -453,6 +453,8 @@ class EnginePlantNode(NodeBase, LifecycleNode):
             values.update(recorder_waits=self.recorder_waits, recorder_wait_s=self.recorder_wait_s)
         if self.core is not None:
             values["limp_home"] = self.core.driver.limp_home
+            values["limp_home.events"] = self.core.driver.limp_events
+            values["limp_home.periods"] = self.core.driver.limp_ticks
             values.update(
                 {f"refused.command: {k}": v for k, v in self.core.driver.rejected.items()}
             )
