@@ -285,7 +285,9 @@ TOPICS = {
             "diagnostics",
             "one status per node: health, loop period, jitter, compute time, latency, late and "
             "refused messages (the plant: the stamps of its last "
-            f"{LoopStats.LATE_LISTED} late samples, late_stamps)",
+            f"{LoopStats.LATE_LISTED} late samples, late_stamps; the samples never answered, "
+            "unanswered; the times its driver closed the plate and the periods closed, "
+            "limp_home.events / .periods)",
             rate="1 Hz",
             relative=False,
         ),
