@@ -531,7 +531,7 @@ def test_the_plant_times_late_commands_and_counts_unanswered_samples(ros):
     assert ros.spin_until(respond, 10.0)
     late = plant.stats.late_stamps
     assert positions[10][0] in late and positions[20][0] in late
-    assert plant.stats.never >= 1 and positions[20][0] in late
+    assert plant.stats.never >= 1
     assert plant.missed >= 2
     assert plant.stats.values()["latency_max_ms"] == float("inf")
 

@@ -50,7 +50,7 @@ from throttle_core.maps import MapError
 from throttle_core.parameters import ParameterError
 from throttle_core.plant import samples_in
 from throttle_core.processors import EnginePlantCore
-from throttle_core.timing import ERROR, OK, STALE, WARN
+from throttle_core.timing import ERROR, OK, STALE, WARN, LoopStats
 
 from . import interfaces as itf
 from . import realtime
@@ -61,9 +61,9 @@ from .process import main as run_main
 STARTUP_TIMEOUT_S = 60.0
 #: After the last sample: time for the lifecycle manager to deactivate the actuators [s].
 END_GRACE_S = 0.3
-#: A sample with no command this long after it is counted unanswered [s] (the top of the
-#: latency histogram, :class:`throttle_core.timing.LoopStats`).
-UNANSWERED_AFTER_S = 1.0
+#: A sample with no command this long after it is counted unanswered [s]: the top of the
+#: latency histogram (:class:`throttle_core.timing.LoopStats`), 1 s.
+UNANSWERED_AFTER_S = LoopStats.BINS * LoopStats.BIN_S
 SENSORS = (
     "engine/speed",
     "engine/throttle_position",
