@@ -20,7 +20,14 @@ own figures (its final ``/diagnostics``, over the whole run) and the bag:
   fault was injected), and how often the throttle driver sprang the plate
   closed for want of a fresh command (a command two periods late closes it for
   one period) and for how many periods;
-* CPU per process, % of one core;
+* CPU per process, % of one core, and how long, per sample, the main
+  threads of the plant's and the control chain's processes (where their
+  callbacks run) waited for a CPU while runnable, summed: the scheduler's
+  share of the latency (a node woken by a message waits that long for a CPU
+  that another process holds);
+* the CPU time the hypervisor took from the machine during the run (the
+  kernel's steal time, the most of any CPU): a host that stops a virtual CPU
+  stops whatever runs on it;
 * lock-step: simulated seconds per wall second of the whole run and of the
   sample loop (first sample to last, from the stamps of the plant's log).
 
@@ -44,7 +51,9 @@ import numpy as np
 
 from throttle_bags.analysis import diagnostics_summary, outcome
 from throttle_bags.reader import aligned, read_bag
-from throttle_bringup.run import GraphRunner
+from throttle_bringup.graph import REALTIME_ROLES
+from throttle_bringup.run import GraphRunner, steal_ms
+from throttle_core import registry
 from throttle_core.report import markdown_table, table
 
 SCENARIO = "fig11_experiment_3hz"
@@ -105,13 +114,23 @@ def realtime_run(grouping, realtime, load, seconds, folder) -> dict:
         extra_params={"engine_plant": {"duration_s": float(seconds)}},
     )
     with Load(*LOADS[load]):
+        before = steal_ms()
         result = runner.run(timeout_s=seconds + 120)
+        stolen = max((b - a for a, b in zip(before, steal_ms())), default=float("nan"))
     data = read_bag(result.bag)
     stamps = data["engine/ground_truth"].stamp_ns
     gaps = np.diff(stamps) * 1e-9
     plant = diagnostics_summary(data).get("engine_plant", {})
     health = outcome(aligned(data), "sliding")
     cpu = {name: 100.0 * s / result.wall_s for name, s in result.cpu_s.items()}
+    # the sample loop's waits (from the plant's first sample on) over its samples, per process;
+    # the sample's path is the plant's and the control chain's processes, one after the other
+    waits = {name: 1e3 * s / max(stamps.size, 1) for name, s in result.wait_s.items()}
+    path = [
+        p.process.name
+        for p in result.processes
+        if any(registry.NODES[n].role in REALTIME_ROLES for n in p.process.nodes)
+    ]
     return {
         "grouping": grouping,
         "realtime": "on" if realtime else "off",
@@ -126,7 +145,6 @@ def realtime_run(grouping, realtime, load, seconds, folder) -> dict:
         "latency_max_ms": float(plant.get("latency_max_ms", "nan")),
         "late": int(plant.get("late", -1)),
         "unanswered": int(plant.get("unanswered", -1)),
-        "missed_ticks": int(plant.get("missed_commands", -1)),
         "limp_events": int(plant.get("limp_home.events", -1)),
         "limp_periods": int(plant.get("limp_home.periods", -1)),
         "samples": int(stamps.size),
@@ -136,6 +154,9 @@ def realtime_run(grouping, realtime, load, seconds, folder) -> dict:
         "stalled_s": health["stalled_s"],
         "actuator": diagnostics_summary(data).get("manifold_surface", {}).get("message", ""),
         "cpu_percent": cpu,
+        "cpu_wait_ms_per_sample": waits,
+        "path_wait_ms_per_sample": sum(waits.get(name, float("nan")) for name in path),
+        "host_steal_ms": stolen,
         "realtime_applied": _realtime_report(data),
     }
 
@@ -173,7 +194,8 @@ def _median_rows(rows, keys):
                 and field not in keys
             ):
                 merged[field] = statistics.median(m[field] for m in members)
-        for summed in ("trips", "holds", "held_ms", "unanswered", "limp_events", "limp_periods"):
+        summed_fields = ("trips", "holds", "held_ms", "unanswered", "limp_events", "limp_periods")
+        for summed in (*summed_fields, "host_steal_ms"):
             if summed in merged:
                 merged[summed] = sum(m[summed] for m in members)
         merged["runs"] = len(members)
@@ -181,20 +203,27 @@ def _median_rows(rows, keys):
     return out
 
 
+def _largest(per_process: dict) -> tuple:
+    """(process, value) of the largest value, or ("-", nan)."""
+    return max(per_process.items(), key=lambda kv: kv[1]) if per_process else ("-", float("nan"))
+
+
 def markdown(results) -> str:
     """The README's timing tables."""
     lines = [
         f"Real time, {results['seconds']:g} s per run, {results['repeats']} run(s) each "
-        "(medians; trips, holds, never-answered samples and closed plates summed):",
+        "(medians; trips, holds, never-answered samples, closed plates and the host's time "
+        "summed):",
         "",
     ]
     heads = ["grouping", "realtime", "load", "rate [Hz]", "jitter [ms]", "longest gap [ms]"]
     heads += ["latency median / p99 / max [ms]", "late (> 12 ms, or never)", "false trips"]
     heads += ["holds (plate safe) [ms]", "driver closed the plate (periods)"]
-    heads += ["CPU % (largest process)"]
+    heads += ["CPU % (largest process)", "sample path waited for a CPU [ms per sample]"]
+    heads += ["taken by the host [ms]"]
     cells = []
     for r in results["realtime"]:
-        cpu = max(r["cpu_percent"].items(), key=lambda kv: kv[1]) if r["cpu_percent"] else ("-", 0)
+        cpu = _largest(r["cpu_percent"])
         cells.append(
             [r["grouping"], r["realtime"], r["load"], f"{r['rate_hz']:.2f}"]
             + [f"{r['jitter_ms']:.2f}", f"{r['longest_gap_ms']:.1f}"]
@@ -207,6 +236,8 @@ def markdown(results) -> str:
                 f"{r['holds']} ({r['held_ms']:.0f})",
                 f"{r.get('limp_events', '-')} ({r.get('limp_periods', '-')})",
                 f"{cpu[0]} {cpu[1]:.0f}",
+                f"{r.get('path_wait_ms_per_sample', float('nan')):.2f}",
+                f"{r.get('host_steal_ms', float('nan')):.0f}",
             ]
         )
     lines.append(markdown_table(heads, cells))

@@ -1,8 +1,10 @@
 """The benchmark command on a tiny configuration: its numbers are the physics', not just numbers."""
 
 import json
+import os
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -123,7 +125,8 @@ def test_timing_table_sums_what_a_run_must_not_hide():
     holds, never-answered samples and the driver's closed plates are summed (one run's trip is
     the row's).  Two runs: 3 and 5 late (median 4), 0 and 2 never answered (2), the plate
     closed 1 time for 2 periods in the second: the row says "4 of 5000 (2 never)" and
-    "1 (2)"."""
+    "1 (2)".  The hypervisor took 20 and 30 ms of a CPU: summed, 50 ms; the longest wait for a
+    CPU on the sample's path: 1.6 and 1.0 ms a sample, median 1.3."""
     import importlib.util
 
     spec = importlib.util.spec_from_file_location(
@@ -152,6 +155,8 @@ def test_timing_table_sums_what_a_run_must_not_hide():
         {**base, "late": 3, "unanswered": 0, "limp_events": 0, "limp_periods": 0},
         {**base, "late": 5, "unanswered": 2, "limp_events": 1, "limp_periods": 2},
     ]
+    runs[0].update(host_steal_ms=20.0, path_wait_ms_per_sample=1.6)
+    runs[1].update(host_steal_ms=30.0, path_wait_ms_per_sample=1.0)
     rows = timing._median_rows(runs, ("grouping", "realtime", "load"))
     assert len(rows) == 1 and rows[0]["late"] == 4 and rows[0]["unanswered"] == 2
     text = timing.markdown(
@@ -159,3 +164,58 @@ def test_timing_table_sums_what_a_run_must_not_hide():
     )
     line = next(li for li in text.splitlines() if li.startswith("| control"))
     assert "| 4 of 5000 (2 never) |" in line and "| 1 (2) |" in line
+    assert line.endswith("| 1.30 | 50 |")
+
+
+def _busy(seconds):
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        pass
+
+
+def test_cpu_waits_are_the_time_runnable_without_a_cpu():
+    """Three busy processes on one CPU, for T = 1.5 s: a fair scheduler runs each a third of
+    the time, so each uses about T/3 = 0.5 s of CPU and waits, runnable, about 2T/3 = 1.0 s
+    (what the timing benchmark counts as the scheduler's share of a sample's latency).  The
+    bounds leave room for the machine's other work on that CPU, which adds to the waits and
+    takes from the CPU time; a sleeping process waits for nothing."""
+    import multiprocessing
+
+    from throttle_bringup.run import cpu_seconds, wait_seconds
+
+    cpu = sorted(os.sched_getaffinity(0))[-1]
+    ctx = multiprocessing.get_context("fork")
+    procs = [ctx.Process(target=_pinned_busy, args=(cpu, 1.5)) for _ in range(3)]
+    sleeper = ctx.Process(target=time.sleep, args=(1.5,))
+    for p in (*procs, sleeper):
+        p.start()
+    time.sleep(1.2)
+    waits = [wait_seconds(p.pid) for p in procs]
+    cpus = [cpu_seconds(p.pid) for p in procs]
+    slept = wait_seconds(sleeper.pid)
+    for p in (*procs, sleeper):
+        p.join()
+    # at 1.2 s of the 1.5 (less each child's start): waits ~0.8 s, CPU ~0.4 s each
+    assert all(0.5 <= w <= 1.1 for w in waits), (waits, cpus)
+    assert all(0.2 <= c <= 0.6 for c in cpus), (waits, cpus)
+    assert 0.0 <= slept < 0.05
+
+
+def _pinned_busy(cpu, seconds):
+    os.sched_setaffinity(0, {cpu})
+    _busy(seconds)
+
+
+def test_the_hosts_time_is_read_per_cpu_and_only_grows():
+    """The steal time of ``/proc/stat``: one count per CPU of the machine (``cpuN`` lines, not the
+    ``cpu`` total), in whole ticks (10 ms at the usual 100 per second), and a counter: a second
+    read is never below the first."""
+    from throttle_bringup.run import steal_ms
+
+    first = steal_ms()
+    time.sleep(0.05)
+    second = steal_ms()
+    assert len(first) == len(second) == os.cpu_count()
+    assert all(b >= a >= 0 for a, b in zip(first, second))
+    tick_ms = 1000 / os.sysconf("SC_CLK_TCK")
+    assert all(v % tick_ms == 0 for v in first)

@@ -46,7 +46,7 @@ from throttle_core.report import markdown_table, table
 from throttle_core.schemas import SAFE_DEG, SAMPLE_PERIOD
 from throttle_nodes import realtime as rt
 
-from .run import GraphRunner, fresh_folder
+from .run import GraphRunner, fresh_folder, steal_ms
 
 H = SAMPLE_PERIOD.default
 #: The safe command must come within this many periods of the fault (36 ms).
@@ -518,20 +518,6 @@ CASES = [
 #: stopped that long is a fault of the test rig, not a result.  Every rerun is said in the row.
 STEAL_RERUN_MS = 36.0
 RERUNS = 3
-
-
-def steal_ms() -> list[float]:
-    """Time each CPU of this machine has been taken away by its hypervisor [ms] (``/proc/stat``)."""
-    tick_ms = 1000.0 / os.sysconf("SC_CLK_TCK")
-    out = []
-    try:
-        for line in Path("/proc/stat").read_text().splitlines():
-            fields = line.split()
-            if fields[0].startswith("cpu") and fields[0] != "cpu" and len(fields) > 8:
-                out.append(int(fields[8]) * tick_ms)
-    except OSError:
-        pass
-    return out
 
 
 def with_reruns(run, passed, say):

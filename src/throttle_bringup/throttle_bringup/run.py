@@ -82,6 +82,9 @@ class RunResult:
     loop_s: float | None = None
     #: samples the plant published, from its log's "run complete: N samples" (None: no end)
     samples: int | None = None
+    #: seconds the main thread of each process was runnable but waited for a CPU from the
+    #: plant's first sample on (:func:`wait_seconds`), last read while it lived
+    wait_s: dict = field(default_factory=dict)
 
     @property
     def plant_log(self) -> Path | None:
@@ -96,6 +99,35 @@ def cpu_seconds(pid: int) -> float:
         return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
     except (OSError, IndexError, ValueError):
         return float("nan")
+
+
+def wait_seconds(pid: int) -> float:
+    """Time the main thread of a process has been runnable but waiting for a CPU [s] (the run
+    delay of Linux's ``/proc/<pid>/schedstat``); NaN where unavailable.
+
+    The main thread is where a node process runs its callbacks: woken by a message, it waits
+    this long for a CPU that another thread holds before the sample's work begins (the DDS
+    threads that receive the message wait too, but for each other as much as for the node).
+    """
+    try:
+        return int(Path(f"/proc/{pid}/schedstat").read_text().split()[1]) * 1e-9
+    except (OSError, IndexError, ValueError):
+        return float("nan")
+
+
+def steal_ms() -> list[float]:
+    """Time each CPU of this machine has been taken away by its hypervisor [ms] (``/proc/stat``'s
+    steal time, in its 10 ms ticks); [] where unavailable."""
+    tick_ms = 1000.0 / os.sysconf("SC_CLK_TCK")
+    out = []
+    try:
+        for line in Path("/proc/stat").read_text().splitlines():
+            fields = line.split()
+            if fields[0].startswith("cpu") and fields[0] != "cpu" and len(fields) > 8:
+                out.append(int(fields[8]) * tick_ms)
+    except OSError:
+        pass
+    return out
 
 
 def fresh_folder(folder: Path) -> Path:
@@ -164,6 +196,8 @@ class GraphRunner:
         self.remap = remappings(namespace, clock_topic, lockstep)
         self.running: list[Running] = []
         self.cpu_s: dict = {}
+        self.wait_s: dict = {}
+        self._waits_before: dict = {}
         self.loop_s: float | None = None
         self._stopping = False
 
@@ -260,11 +294,19 @@ class GraphRunner:
         plant = next((p for p in self.running if "engine_plant" in p.process.nodes), None)
         sampling_since = None
         while not self._stopping:
-            for proc in self.running:  # CPU time, last read while each process was alive
+            for proc in self.running:  # CPU time and waits, last read while each was alive
                 if proc.popen.poll() is None:
                     self.cpu_s[proc.process.name] = cpu_seconds(proc.popen.pid)
+                    if sampling_since is not None:
+                        name = proc.process.name
+                        before = self._waits_before.get(name, float("nan"))
+                        self.wait_s[name] = wait_seconds(proc.popen.pid) - before
             if sampling_since is None and plant is not None and log_says(plant.log, "running:"):
                 sampling_since = time.monotonic()
+                # the waits of start-up (every process importing at once) are not the loop's
+                self._waits_before = {
+                    p.process.name: wait_seconds(p.popen.pid) for p in self.running
+                }
             while (
                 pending
                 and sampling_since is not None
@@ -341,6 +383,7 @@ class GraphRunner:
             self.cpu_s,
             self.domain,
             self.loop_s,
+            wait_s=self.wait_s,
         )
         if result.plant_log is not None:
             log = _read(result.plant_log)
