@@ -29,7 +29,10 @@ own figures (its final ``/diagnostics``, over the whole run) and the bag:
   kernel's steal time, the most of any CPU): a host that stops a virtual CPU
   stops whatever runs on it;
 * lock-step: simulated seconds per wall second of the whole run and of the
-  sample loop (first sample to last, from the stamps of the plant's log).
+  sample loop (first sample to last, from the stamps of the plant's log); the
+  CPU time of every process from the first sample on, per sample, and the
+  speed that CPU time allows on this machine's CPUs (all of them busy all
+  the time): a loop that is slower waits, one that is as fast is CPU-bound.
 
 A benchmark, not a test: it prints and writes JSON and a markdown table
 (``timing.md``, which the README includes verbatim).  Combinations run in
@@ -58,6 +61,7 @@ from throttle_core.report import markdown_table, table
 
 SCENARIO = "fig11_experiment_3hz"
 H = 0.012
+nan = float("nan")
 
 
 def _burn(stop, cpu=None):
@@ -177,6 +181,19 @@ def lockstep_run(grouping, folder) -> dict:
         "loop_s": result.loop_s,
         "x_real_time_run": 10.0 / result.wall_s,
         "x_real_time_loop": 10.0 / result.loop_s if result.loop_s else float("nan"),
+        "loop_cpu_s": result.loop_cpu_s,
+        **cpu_bound(result.loop_cpu_s, result.samples, len(os.sched_getaffinity(0)), 10.0),
+    }
+
+
+def cpu_bound(loop_cpu_s: dict, samples, cpus: int, simulated_s: float) -> dict:
+    """The sample loop's CPU time (every process's) per sample [ms], and the speed it allows:
+    shared out over ``cpus`` CPUs all busy all the time, the loop takes at least that CPU time
+    over ``cpus`` of wall time, so it runs at most ``simulated_s`` over that x real time."""
+    total = sum(loop_cpu_s.values())
+    return {
+        "cpu_ms_per_sample": 1e3 * total / samples if samples else nan,
+        "x_real_time_cpu_bound": simulated_s * cpus / total if total > 0 else nan,
     }
 
 
@@ -259,9 +276,11 @@ def markdown(results) -> str:
         return "\n".join(lines) + "\n"
     lines += ["", "Lock-step, the 10 s scenario:", ""]
     heads = ["grouping", "whole run [s]", "x real time", "sample loop [s]", "x real time"]
+    heads += ["CPU per sample, all processes [ms]", "x real time the CPUs allow"]
     cells = [
         [r["grouping"], f"{r['wall_s']:.1f}", f"{r['x_real_time_run']:.2f}"]
         + [f"{r['loop_s']:.2f}", f"{r['x_real_time_loop']:.2f}"]
+        + [f"{r.get('cpu_ms_per_sample', nan):.2f}", f"{r.get('x_real_time_cpu_bound', nan):.2f}"]
         for r in results["lockstep"]
     ]
     return "\n".join(lines + [markdown_table(heads, cells)]) + "\n"

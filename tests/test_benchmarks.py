@@ -127,13 +127,7 @@ def test_timing_table_sums_what_a_run_must_not_hide():
     closed 1 time for 2 periods in the second: the row says "4 of 5000 (2 never)" and
     "1 (2)".  The hypervisor took 20 and 30 ms of a CPU: summed, 50 ms; the longest wait for a
     CPU on the sample's path: 1.6 and 1.0 ms a sample, median 1.3."""
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location(
-        "graph_timing", ROOT / "benchmarks" / "graph_timing.py"
-    )
-    timing = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(timing)
+    timing = _graph_timing()
     base = dict(
         grouping="control",
         realtime="off",
@@ -165,6 +159,33 @@ def test_timing_table_sums_what_a_run_must_not_hide():
     line = next(li for li in text.splitlines() if li.startswith("| control"))
     assert "| 4 of 5000 (2 never) |" in line and "| 1 (2) |" in line
     assert line.endswith("| 1.30 | 50 |")
+
+
+def test_the_cpu_bound_of_a_lock_step_loop():
+    """834 samples (10 s at 12 ms) whose processes used 1.2 + 0.9 + 0.9 = 3.0 s of CPU: 3.0 / 834
+    = 3.60 ms a sample; on 2 CPUs the loop takes at least 1.5 s, so at most 10 / 1.5 = 6.67 x
+    real time (on 1 CPU 3.33 x).  No samples or no CPU time: no figure, not a zero."""
+    timing = _graph_timing()
+    cpu = {"engine_plant": 1.2, "control": 0.9, "recorder": 0.9}
+    two = timing.cpu_bound(cpu, 834, 2, 10.0)
+    assert two["cpu_ms_per_sample"] == pytest.approx(3.597, abs=1e-3)
+    assert two["x_real_time_cpu_bound"] == pytest.approx(6.667, abs=1e-3)
+    assert timing.cpu_bound(cpu, 834, 1, 10.0)["x_real_time_cpu_bound"] == pytest.approx(
+        3.333, abs=1e-3
+    )
+    empty = timing.cpu_bound({}, None, 2, 10.0)
+    assert all(v != v for v in empty.values())  # NaN
+
+
+def _graph_timing():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(
+        "graph_timing", ROOT / "benchmarks" / "graph_timing.py"
+    )
+    timing = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(timing)
+    return timing
 
 
 def _busy(seconds):

@@ -29,6 +29,7 @@ tripped, the engine stalled or samples were lost; the reasons are printed).
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import re
 import shutil
@@ -85,6 +86,9 @@ class RunResult:
     #: seconds the main thread of each process was runnable but waited for a CPU from the
     #: plant's first sample on (:func:`wait_seconds`), last read while it lived
     wait_s: dict = field(default_factory=dict)
+    #: CPU seconds of each process from the plant's first sample on, last read while it lived
+    #: (its stop included: a process's last figures come from before its exit)
+    loop_cpu_s: dict = field(default_factory=dict)
 
     @property
     def plant_log(self) -> Path | None:
@@ -197,7 +201,8 @@ class GraphRunner:
         self.running: list[Running] = []
         self.cpu_s: dict = {}
         self.wait_s: dict = {}
-        self._waits_before: dict = {}
+        self.loop_cpu_s: dict = {}
+        self._at_first_sample: dict = {}
         self.loop_s: float | None = None
         self._stopping = False
 
@@ -296,16 +301,18 @@ class GraphRunner:
         while not self._stopping:
             for proc in self.running:  # CPU time and waits, last read while each was alive
                 if proc.popen.poll() is None:
-                    self.cpu_s[proc.process.name] = cpu_seconds(proc.popen.pid)
+                    name, pid = proc.process.name, proc.popen.pid
+                    self.cpu_s[name] = cpu_seconds(pid)
                     if sampling_since is not None:
-                        name = proc.process.name
-                        before = self._waits_before.get(name, float("nan"))
-                        self.wait_s[name] = wait_seconds(proc.popen.pid) - before
+                        cpu0, wait0 = self._at_first_sample.get(name, (math.nan, math.nan))
+                        self.loop_cpu_s[name] = self.cpu_s[name] - cpu0
+                        self.wait_s[name] = wait_seconds(pid) - wait0
             if sampling_since is None and plant is not None and log_says(plant.log, "running:"):
                 sampling_since = time.monotonic()
-                # the waits of start-up (every process importing at once) are not the loop's
-                self._waits_before = {
-                    p.process.name: wait_seconds(p.popen.pid) for p in self.running
+                # start-up (every process importing at once) is not the sample loop's
+                self._at_first_sample = {
+                    p.process.name: (cpu_seconds(p.popen.pid), wait_seconds(p.popen.pid))
+                    for p in self.running
                 }
             while (
                 pending
@@ -384,6 +391,7 @@ class GraphRunner:
             self.domain,
             self.loop_s,
             wait_s=self.wait_s,
+            loop_cpu_s=self.loop_cpu_s,
         )
         if result.plant_log is not None:
             log = _read(result.plant_log)
