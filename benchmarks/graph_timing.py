@@ -120,7 +120,7 @@ def realtime_run(grouping, realtime, load, seconds, folder) -> dict:
     with Load(*LOADS[load]):
         before = steal_ms()
         result = runner.run(timeout_s=seconds + 120)
-        stolen = max((b - a for a, b in zip(before, steal_ms())), default=float("nan"))
+        stolen = max((b - a for a, b in zip(before, steal_ms())), default=nan)
     data = read_bag(result.bag)
     stamps = data["engine/ground_truth"].stamp_ns
     gaps = np.diff(stamps) * 1e-9
@@ -159,7 +159,7 @@ def realtime_run(grouping, realtime, load, seconds, folder) -> dict:
         "actuator": diagnostics_summary(data).get("manifold_surface", {}).get("message", ""),
         "cpu_percent": cpu,
         "cpu_wait_ms_per_sample": waits,
-        "path_wait_ms_per_sample": sum(waits.get(name, float("nan")) for name in path),
+        "path_wait_ms_per_sample": sum(waits.get(name, nan) for name in path),
         "host_steal_ms": stolen,
         "realtime_applied": _realtime_report(data),
     }
@@ -222,7 +222,7 @@ def _median_rows(rows, keys):
 
 def _largest(per_process: dict) -> tuple:
     """(process, value) of the largest value, or ("-", nan)."""
-    return max(per_process.items(), key=lambda kv: kv[1]) if per_process else ("-", float("nan"))
+    return max(per_process.items(), key=lambda kv: kv[1]) if per_process else ("-", nan)
 
 
 def markdown(results) -> str:
@@ -253,8 +253,8 @@ def markdown(results) -> str:
                 f"{r['holds']} ({r['held_ms']:.0f})",
                 f"{r.get('limp_events', '-')} ({r.get('limp_periods', '-')})",
                 f"{cpu[0]} {cpu[1]:.0f}",
-                f"{r.get('path_wait_ms_per_sample', float('nan')):.2f}",
-                f"{r.get('host_steal_ms', float('nan')):.0f}",
+                f"{r.get('path_wait_ms_per_sample', nan):.2f}",
+                f"{r.get('host_steal_ms', nan):.0f}",
             ]
         )
     lines.append(markdown_table(heads, cells))

@@ -121,7 +121,7 @@ def wait_seconds(pid: int) -> float:
 
 def steal_ms() -> list[float]:
     """Time each CPU of this machine has been taken away by its hypervisor [ms] (``/proc/stat``'s
-    steal time, in its 10 ms ticks); [] where unavailable."""
+    steal time, in whole clock ticks, 10 ms at the usual 100 a second); [] where unavailable."""
     tick_ms = 1000.0 / os.sysconf("SC_CLK_TCK")
     out = []
     try:
