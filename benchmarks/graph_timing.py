@@ -54,9 +54,7 @@ import numpy as np
 
 from throttle_bags.analysis import diagnostics_summary, outcome
 from throttle_bags.reader import aligned, read_bag
-from throttle_bringup.graph import REALTIME_ROLES
 from throttle_bringup.run import GraphRunner, steal_ms
-from throttle_core import registry
 from throttle_core.report import markdown_table, table
 
 SCENARIO = "fig11_experiment_3hz"
@@ -130,11 +128,7 @@ def realtime_run(grouping, realtime, load, seconds, folder) -> dict:
     # the sample loop's waits (from the plant's first sample on) over its samples, per process;
     # the sample's path is the plant's and the control chain's processes, one after the other
     waits = {name: 1e3 * s / max(stamps.size, 1) for name, s in result.wait_s.items()}
-    path = [
-        p.process.name
-        for p in result.processes
-        if any(registry.NODES[n].role in REALTIME_ROLES for n in p.process.nodes)
-    ]
+    path = [p.process.name for p in result.processes if p.process.realtime]
     return {
         "grouping": grouping,
         "realtime": "on" if realtime else "off",

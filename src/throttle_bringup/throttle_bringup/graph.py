@@ -53,6 +53,11 @@ class Process:
         """Several nodes in one ``throttle_container``."""
         return len(self.nodes) > 1
 
+    @property
+    def realtime(self) -> bool:
+        """Hosts a node of the sample's path (:data:`REALTIME_ROLES`): the plant or the chain."""
+        return any(registry.NODES[n].role in REALTIME_ROLES for n in self.nodes)
+
 
 @dataclass
 class Plan:
@@ -133,7 +138,7 @@ def cpu_pins(processes, cpus: int) -> dict:
     last CPU: latency median 1.5-1.7 against 1.6-1.9 ms beside two to four busy loops (5 of
     5 pairs lower), 2.0-2.1 against 1.8-2.2 ms on the idle machine (3 pairs, no difference).
     """
-    fast = [p for p in processes if any(registry.NODES[n].role in REALTIME_ROLES for n in p.nodes)]
+    fast = [p for p in processes if p.realtime]
     if cpus < 2 or len(fast) > 2:
         return {}
     last, first = str(cpus - 1), "0"
