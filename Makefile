@@ -11,7 +11,7 @@ WITH_ENV := . $(VENV)/bin/activate && . install/setup.sh &&
 SOURCES := $(shell find src -name '*.py' -o -name 'package.xml' -o -name 'setup.cfg' 2>/dev/null) \
            $(shell find config -type f 2>/dev/null)
 
-.PHONY: run test simulate figures faults attacks benchmark timing timing-idle timing-long join-stall heap-reserve robustness calibrate montecarlo readme lint defaults clean
+.PHONY: run test simulate figures faults attacks benchmark timing timing-idle timing-long timing-background join-stall heap-reserve robustness calibrate montecarlo readme lint defaults clean
 
 $(VENV)/.installed: requirements.txt requirements-dev.txt
 	$(PYTHON) -m venv $(VENV)
@@ -80,6 +80,13 @@ timing-idle: install/.built
 timing-long: install/.built
 	$(WITH_ENV) python benchmarks/graph_timing.py --seconds 600 --groupings control --realtime off \
 	    --load idle --no-lockstep --out results/timing_10min
+
+## The default real-time graph against the same with the recorder and the lifecycle manager in
+## the foreground (realtime.background off), alternating, idle and busy (results/timing_background).
+timing-background: install/.built
+	$(WITH_ENV) python benchmarks/graph_timing.py --seconds 30 --groupings control \
+	    --realtime off,foreground --load idle,busy --repeats 3 --no-lockstep \
+	    --out results/timing_background
 
 ## Processes joining the domain of a real-time run, beside two busy loops (results/join_stall).
 join-stall: install/.built

@@ -105,15 +105,25 @@ class Load:
 LOADS = {"idle": (0, False), "busy": (2, False), "poll": (len(os.sched_getaffinity(0)), True)}
 
 
-def realtime_run(grouping, realtime, load, seconds, folder) -> dict:
-    """One real-time run; its figures."""
+#: ``--realtime``: the option on or off, or off with the recorder and the lifecycle manager
+#: kept in the foreground (``realtime.background`` false: how the graph ran before it), for a
+#: side-by-side comparison with the default.
+MODES = {"off": "off", "on": "on", "foreground": "off, background off"}
+OFF_PATH = ("recorder", "lifecycle_manager")
+
+
+def realtime_run(grouping, mode, load, seconds, folder) -> dict:
+    """One real-time run (``mode`` of :data:`MODES`); its figures."""
+    extra = {"engine_plant": {"duration_s": float(seconds)}}
+    if mode == "foreground":
+        extra.update({name: {"realtime.background": False} for name in OFF_PATH})
     runner = GraphRunner(
         SCENARIO,
         lockstep=False,
         grouping=grouping,
-        realtime=realtime,
+        realtime=mode == "on",
         out=folder,
-        extra_params={"engine_plant": {"duration_s": float(seconds)}},
+        extra_params=extra,
     )
     with Load(*LOADS[load]):
         before = steal_ms()
@@ -131,7 +141,7 @@ def realtime_run(grouping, realtime, load, seconds, folder) -> dict:
     path = [p.process.name for p in result.processes if p.process.realtime]
     return {
         "grouping": grouping,
-        "realtime": "on" if realtime else "off",
+        "realtime": MODES[mode],
         "load": load,
         "seconds": seconds,
         "ok": result.ok,
@@ -285,16 +295,19 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=60.0)
     parser.add_argument("--groupings", default="isolated,control,single")
-    parser.add_argument("--realtime", default="off,on")
+    parser.add_argument("--realtime", default="off,on", help="of " + ", ".join(MODES))
     parser.add_argument("--load", default="idle,busy", help="of " + ", ".join(LOADS))
     parser.add_argument("--repeats", type=int, default=1)
     parser.add_argument("--no-lockstep", action="store_true")
     parser.add_argument("--out", type=Path, default=Path("results") / "timing")
     args = parser.parse_args(argv)
     groupings = args.groupings.split(",")
-    unknown = set(args.load.split(",")) - set(LOADS)
-    if unknown:
-        parser.error(f"--load: unknown {', '.join(sorted(unknown))}; known: {', '.join(LOADS)}")
+    for name, known in (("load", LOADS), ("realtime", MODES)):
+        unknown = set(getattr(args, name).split(",")) - set(known)
+        if unknown:
+            parser.error(
+                f"--{name}: unknown {', '.join(sorted(unknown))}; known: {', '.join(known)}"
+            )
     rows, lock = [], []
     with tempfile.TemporaryDirectory() as tmp:
         for repeat in range(args.repeats):
@@ -308,7 +321,7 @@ def main(argv=None) -> int:
                         rows.append(
                             realtime_run(
                                 grouping,
-                                rt == "on",
+                                rt,
                                 load,
                                 args.seconds,
                                 Path(tmp) / f"rt_{repeat}_{load}_{rt}_{grouping}",

@@ -160,7 +160,7 @@ def offline_speed(repeats: int, batch: int, duration: float | None):
 def graph(seconds: float):
     """Real time in the default grouping, and lock-step speed."""
     with tempfile.TemporaryDirectory() as tmp:
-        rt = graph_timing.realtime_run("control", False, "idle", seconds, Path(tmp) / "rt")
+        rt = graph_timing.realtime_run("control", "off", "idle", seconds, Path(tmp) / "rt")
         ls = graph_timing.lockstep_run("control", Path(tmp) / "ls")
     return {"realtime": rt, "lockstep": ls}
 

@@ -76,3 +76,8 @@ def test_controllers_under_a_namespace_fed_by_an_external_engine_and_planner(tmp
     assert len(answered) >= 35
     angles = np.array([v["plate_rad"] for _, v in commands])
     assert np.all((angles >= 0.926 * DEG - 1e-9) & (angles <= 79.56 * DEG + 1e-9))
+    # in real time the lifecycle manager, off the sample's path, ran in the background
+    # (realtime.background) and the control chain did not
+    logs = tmp_path / "run" / "logs"
+    assert "scheduler SCHED_BATCH, nice 10" in (logs / "lifecycle_manager.log").read_text()
+    assert "SCHED_BATCH" not in (logs / "control.log").read_text()

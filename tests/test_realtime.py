@@ -87,8 +87,8 @@ def test_shared_memory_is_off_by_default(clean_env, tmp_path):
 
     empty = tmp_path / "p.yaml"
     empty.write_text("/**:\n  ros__parameters:\n    lambda1: 10.0\n")
-    priority, _, _, shared_memory = realtime_settings([SpeedSurfaceNode], [str(empty)])
-    assert (priority, shared_memory) == (0, "off")
+    priority, _, _, shared_memory, background = realtime_settings([SpeedSurfaceNode], [str(empty)])
+    assert (priority, shared_memory, background) == (0, "off", False)
     assert "transport" in realtime.apply(priority, shared_memory=shared_memory)
     assert os.environ["FASTDDS_BUILTIN_TRANSPORTS"] == "UDPv4"
 
@@ -220,3 +220,81 @@ def test_the_heap_reserve_leaves_a_large_message_no_page_to_fault_in():
     assert counts[0] >= 4096, counts
     assert counts[realtime.HEAP_RESERVE_MB] < 100, (counts, said)
     assert "prefaulted and kept" in said
+
+
+_BACKGROUND = """
+import json, os, sys, threading
+from throttle_nodes import realtime
+said = realtime.apply(0, background=sys.argv[1] == "on")
+seen = {}
+def look():
+    tid = threading.get_native_id()
+    seen["thread"] = [os.sched_getscheduler(tid), os.getpriority(os.PRIO_PROCESS, tid)]
+t = threading.Thread(target=look)
+t.start()
+t.join()
+seen["main"] = [os.sched_getscheduler(0), os.getpriority(os.PRIO_PROCESS, 0)]
+seen["said"] = said.get("scheduler", "")
+print(json.dumps(seen))
+"""
+
+
+@pytest.mark.parametrize("background", ["on", "off"])
+def test_a_background_process_and_the_threads_it_starts_run_batch_at_nice_10(background):
+    """``realtime.background`` (sched(7)): SCHED_BATCH, so the process's wake-ups do not
+    preempt a running thread, and nice 10, a CFS weight of 110 against a default thread's
+    1024.  Applied before the process starts a thread, so a thread started later (rclpy's and
+    DDS's) inherits both; without it the process stays SCHED_OTHER at the nice it was given."""
+    out = subprocess.run(
+        [sys.executable, "-c", _BACKGROUND, background],
+        capture_output=True,
+        text=True,
+        check=True,
+        env={**os.environ, "FASTDDS_BUILTIN_TRANSPORTS": "UDPv4"},
+    )
+    seen = json.loads(out.stdout)
+    inherited = os.getpriority(os.PRIO_PROCESS, 0)
+    if background == "on":
+        want = [os.SCHED_BATCH, max(inherited, realtime.BACKGROUND_NICE)]
+        assert seen["said"].startswith("SCHED_BATCH, nice"), seen
+    else:
+        want = [os.SCHED_OTHER, inherited]
+        assert seen["said"] == ""
+    assert seen["main"] == seen["thread"] == want, seen
+
+
+def test_only_a_process_of_background_nodes_goes_to_the_background(tmp_path):
+    """A container hosting a node of the sample's path stays on its scheduler even if another
+    of its nodes asks for the background (the chain must not be slowed by its neighbour)."""
+    from throttle_nodes.process import realtime_settings
+
+    files = tmp_path / "p.yaml"
+    files.write_text(
+        "/**/recorder:\n  ros__parameters:\n    realtime.background: true\n"
+        "/**/lifecycle_manager:\n  ros__parameters:\n    realtime.background: true\n"
+    )
+
+    def node(name):
+        return type(name, (), {"NODE": name})
+
+    recorder, manager, surface = node("recorder"), node("lifecycle_manager"), node("speed_surface")
+    assert realtime_settings([recorder], [str(files)])[4] is True
+    assert realtime_settings([recorder, manager], [str(files)])[4] is True
+    assert realtime_settings([surface, recorder], [str(files)])[4] is False
+    assert realtime_settings([surface], [str(files)])[4] is False
+
+
+@pytest.mark.parametrize("grouping", ["isolated", "control", "single"])
+def test_in_real_time_the_recorder_and_the_manager_run_in_the_background(grouping):
+    """The runner's plan (and the launch file, which uses it): ``realtime.background`` for the
+    processes off the sample's path in real time only; not in lock-step (where the plant waits
+    for the recorder) and not under the realtime option (whose priorities order them)."""
+    from throttle_bringup import graph
+
+    def background(**kw):
+        run = graph.plan("fig11_experiment_3hz", grouping=grouping, **kw)
+        return {n for n, v in run.overrides.items() if v.get("realtime.background")}
+
+    assert background(lockstep=False) == {"recorder", "lifecycle_manager"}
+    assert background(lockstep=True) == set()
+    assert background(lockstep=False, realtime=True) == set()

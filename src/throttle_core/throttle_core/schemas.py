@@ -204,8 +204,19 @@ RT_SHM = Param(
     read_only=True,
 )
 
+RT_BACKGROUND = Param(
+    "realtime.background",
+    False,
+    "Run the node's process under SCHED_BATCH at nice 10 (no privilege needed), for a process "
+    "off the sample's path: its wake-ups then do not preempt the plant or the control chain. "
+    "The runner and the launch file set it for the recorder and the lifecycle manager in real "
+    "time without the realtime option; a process hosting a node without it, or with a "
+    "realtime.priority, is left on its scheduler (README, Timing)",
+    read_only=True,
+)
+
 STEPPER = (STEP_DEG, RATE_DEG, MIN_DEG, MAX_DEG, SAFE_DEG)
-REALTIME = (RT_PRIORITY, RT_CPUS, RT_LOCK, RT_SHM)
+REALTIME = (RT_PRIORITY, RT_CPUS, RT_LOCK, RT_SHM, RT_BACKGROUND)
 TIMING = (SAMPLE_PERIOD, WATCHDOG, RECOVER, FUTURE) + REALTIME
 
 

@@ -39,7 +39,7 @@ from throttle_core.config import node_values, read_param_files
 from throttle_core.maps import MapError
 from throttle_core.parameters import ParameterError
 from throttle_core.registry import NODES
-from throttle_core.schemas import REALTIME
+from throttle_core.schemas import REALTIME, RT_BACKGROUND
 
 from . import realtime
 from .base import ConfigurationError, param_files_in
@@ -99,8 +99,9 @@ def die_with_parent():
 
 
 def realtime_settings(classes, files) -> tuple:
-    """(priority, cpus, lock_memory, shared_memory) of the process: its highest-priority node's,
-    from the files.
+    """(priority, cpus, lock_memory, shared_memory, background) of the process, from the files:
+    its highest-priority node's, and ``background`` only where every node of the process asks
+    for it (a container that also hosts a node of the sample's path stays on its scheduler).
 
     Read before rclpy starts (a node's parameters exist only once it does);
     invalid files are left to the nodes' own start-up check.
@@ -111,7 +112,8 @@ def realtime_settings(classes, files) -> tuple:
         values = [{**defaults, **node_values(raw, cls.NODE)} for cls in classes]
     except (ParameterError, OSError):
         values = [defaults]
-    best = max(values, key=lambda v: v["realtime.priority"])
+    best = dict(max(values, key=lambda v: v["realtime.priority"]))
+    best[RT_BACKGROUND.name] = all(v[RT_BACKGROUND.name] is True for v in values)
     return tuple(best[p.name] for p in REALTIME)
 
 

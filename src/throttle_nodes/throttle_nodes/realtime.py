@@ -37,7 +37,7 @@ import sys
 import time
 
 from throttle_core.config import config_dir
-from throttle_core.schemas import RT_CPUS, RT_LOCK, RT_SHM
+from throttle_core.schemas import RT_BACKGROUND, RT_CPUS, RT_LOCK, RT_SHM
 
 MCL_CURRENT, MCL_FUTURE = 1, 2
 #: glibc's mallopt parameters (malloc.h): the heap's trim threshold, the most mmap'd chunks.
@@ -108,15 +108,19 @@ def apply(
     cpus: str = RT_CPUS.default,
     lock_memory: bool = RT_LOCK.default,
     shared_memory: str = RT_SHM.default,
+    background: bool = RT_BACKGROUND.default,
 ) -> dict:
     """Apply the settings to this process; return ``{setting: what happened}``.
 
     ``shared_memory`` (``dds.shared_memory``): ``off`` (the default), ``on``, or ``auto`` (off
-    with a priority set, Fast DDS's default otherwise)."""
+    with a priority set, Fast DDS's default otherwise).  ``background``
+    (``realtime.background``, without a priority): :func:`run_in_background`."""
     report: dict = {}
     udp = shared_memory == "off" or (shared_memory == "auto" and priority > 0)
     if priority <= 0:
         report["realtime"] = "off (realtime.priority 0)"
+        if background:
+            report["scheduler"] = run_in_background()
         if udp:
             report["transport"] = choose_transport(False)
         return report
@@ -145,6 +149,34 @@ def apply(
         report["memory"] = lock(HEAP_RESERVE_MB)[1]
     report["transport"] = choose_transport(not udp)
     return report
+
+
+#: Nice value of a background process (``realtime.background``): a CFS weight of 110 against
+#: the chain's 1024 (sched(7)), a tenth of a CPU's share beside it, where the recorder needs less.
+BACKGROUND_NICE = 10
+
+
+def run_in_background() -> str:
+    """``SCHED_BATCH`` at nice :data:`BACKGROUND_NICE`, for a process off the sample's path.
+
+    sched(7): the scheduler takes a batch thread for CPU-bound, so its wake-ups do not preempt
+    a running thread, and nice 10 gives it a tenth of a default thread's share; neither needs a
+    privilege.  The recorder and the lifecycle manager then wait for the plant and the chain
+    instead of cutting into their sample.  Measured, control grouping without the realtime
+    option, alternating pairs of 30 s runs: the latency median lower or the same in 7 of 7
+    pairs (idle and beside two busy loops), fewer late commands beside the busy loops, every
+    bag complete (README, Timing).  Called before the process starts a thread, so every thread
+    rclpy and DDS start inherit it.
+    """
+    try:
+        os.sched_setscheduler(0, os.SCHED_BATCH, os.sched_param(0))
+    except OSError as exc:
+        return f"background not applied: SCHED_BATCH refused ({exc.strerror})"
+    try:
+        os.setpriority(os.PRIO_PROCESS, 0, max(os.getpriority(os.PRIO_PROCESS, 0), BACKGROUND_NICE))
+    except OSError as exc:
+        return f"SCHED_BATCH (background); nice not applied ({exc.strerror})"
+    return f"SCHED_BATCH, nice {os.getpriority(os.PRIO_PROCESS, 0)} (background: off the sample's path)"
 
 
 def lock(reserve_mb: int = HEAP_RESERVE_MB) -> tuple[bool, str]:
