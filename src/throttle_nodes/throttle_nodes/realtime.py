@@ -176,7 +176,8 @@ def run_in_background() -> str:
         os.setpriority(os.PRIO_PROCESS, 0, max(os.getpriority(os.PRIO_PROCESS, 0), BACKGROUND_NICE))
     except OSError as exc:
         return f"SCHED_BATCH (background); nice not applied ({exc.strerror})"
-    return f"SCHED_BATCH, nice {os.getpriority(os.PRIO_PROCESS, 0)} (background: off the sample's path)"
+    nice = os.getpriority(os.PRIO_PROCESS, 0)
+    return f"SCHED_BATCH, nice {nice} (background: off the sample's path)"
 
 
 def lock(reserve_mb: int = HEAP_RESERVE_MB) -> tuple[bool, str]:
