@@ -82,10 +82,11 @@ timing-long: install/.built
 	    --load idle --no-lockstep --out results/timing_10min
 
 ## The default real-time graph against the same with the recorder and the lifecycle manager in
-## the foreground (realtime.background off), alternating, idle and busy (results/timing_background).
+## the background (config/modes/background.yaml), alternating, idle and busy
+## (results/timing_background).
 timing-background: install/.built
 	$(WITH_ENV) python benchmarks/graph_timing.py --seconds 30 --groupings control \
-	    --realtime off,foreground --load idle,busy --repeats 3 --no-lockstep \
+	    --realtime off,background --load idle,busy --repeats 3 --no-lockstep \
 	    --out results/timing_background
 
 ## Processes joining the domain of a real-time run, beside two busy loops (results/join_stall).

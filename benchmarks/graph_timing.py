@@ -55,6 +55,7 @@ import numpy as np
 from throttle_bags.analysis import diagnostics_summary, outcome
 from throttle_bags.reader import aligned, read_bag
 from throttle_bringup.run import GraphRunner, steal_ms
+from throttle_core.config import config_dir
 from throttle_core.report import markdown_table, table
 
 SCENARIO = "fig11_experiment_3hz"
@@ -105,25 +106,21 @@ class Load:
 LOADS = {"idle": (0, False), "busy": (2, False), "poll": (len(os.sched_getaffinity(0)), True)}
 
 
-#: ``--realtime``: the option on or off, or off with the recorder and the lifecycle manager
-#: kept in the foreground (``realtime.background`` false: how the graph ran before it), for a
-#: side-by-side comparison with the default.
-MODES = {"off": "off", "on": "on", "foreground": "off, background off"}
-OFF_PATH = ("recorder", "lifecycle_manager")
+#: ``--realtime``: the option on or off, or off with the recorder and the lifecycle manager in
+#: the background (``config/modes/background.yaml``), to compare with off side by side.
+MODES = {"off": "off", "on": "on", "background": "off, background"}
 
 
 def realtime_run(grouping, mode, load, seconds, folder) -> dict:
     """One real-time run (``mode`` of :data:`MODES`); its figures."""
-    extra = {"engine_plant": {"duration_s": float(seconds)}}
-    if mode == "foreground":
-        extra.update({name: {"realtime.background": False} for name in OFF_PATH})
     runner = GraphRunner(
         SCENARIO,
         lockstep=False,
         grouping=grouping,
         realtime=mode == "on",
         out=folder,
-        extra_params=extra,
+        extra_params={"engine_plant": {"duration_s": float(seconds)}},
+        extra_files=[config_dir() / "modes" / "background.yaml"] if mode == "background" else (),
     )
     with Load(*LOADS[load]):
         before = steal_ms()

@@ -18,7 +18,7 @@
       priority: 0  # SCHED_FIFO priority of the node's process (1-98); 0 leaves the default scheduler (the realtime option is off)
       cpus: ""  # CPUs to pin the process to, comma-separated (e.g. '1'); empty: no pinning
       lock_memory: true  # With a priority set: lock the process's memory (mlockall) and prefault a heap reserve that is kept (no trim, no mmap), so no page fault stalls the sample path
-      background: false  # Run the node's process under SCHED_BATCH at nice 10 (no privilege needed), for a process off the sample's path: its wake-ups then do not preempt the plant or the control chain. The runner and the launch file set it for the recorder and the lifecycle manager in real time without the realtime option; a process hosting a node without it, or with a realtime.priority, is left on its scheduler (README, Timing)
+      background: false  # Run the node's process under SCHED_BATCH at nice 10 (no privilege needed), for a process off the sample's path: its wake-ups then do not preempt the plant or the control chain. config/modes/background.yaml sets it for the recorder and the lifecycle manager; a process hosting a node without it, or with a realtime.priority, is left on its scheduler (README, Timing)
     dds:
       shared_memory: "off"  # Fast DDS's shared-memory transport for the node's process: off (UDPv4 only, the default), on, or auto: off with a realtime.priority set, on otherwise. Beside busy processes a process joining over shared memory can stall the graph about 330 ms (README, Timing). An environment that already chooses Fast DDS's transports is left as it is
     maps_file: ""  # Engine map YAML of the controller's model, absolute or relative to the config folder; empty: engine_maps/v6_3800.yaml

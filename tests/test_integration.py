@@ -6,6 +6,7 @@ import threading
 import numpy as np
 
 from throttle_bringup.run import GraphRunner
+from throttle_core.config import config_dir
 from throttle_nodes import interfaces as itf
 
 from rosutil import Ros
@@ -21,7 +22,13 @@ def test_controllers_under_a_namespace_fed_by_an_external_engine_and_planner(tmp
     ros = Ros()
     ns = "/car1/powertrain"
     runner = GraphRunner(
-        None, lockstep=False, namespace=ns, out=tmp_path / "run", roles=(), domain=ros.domain
+        None,
+        lockstep=False,
+        namespace=ns,
+        out=tmp_path / "run",
+        roles=(),
+        domain=ros.domain,
+        extra_files=[config_dir() / "modes" / "background.yaml"],
     )
     codecs = {
         t: itf.codec(t)
@@ -76,8 +83,8 @@ def test_controllers_under_a_namespace_fed_by_an_external_engine_and_planner(tmp
     assert len(answered) >= 35
     angles = np.array([v["plate_rad"] for _, v in commands])
     assert np.all((angles >= 0.926 * DEG - 1e-9) & (angles <= 79.56 * DEG + 1e-9))
-    # in real time the lifecycle manager, off the sample's path, ran in the background
-    # (realtime.background) and the control chain did not
+    # with config/modes/background.yaml the lifecycle manager, off the sample's path, ran in
+    # the background (SCHED_BATCH, nice 10: realtime.background) and the control chain did not
     logs = tmp_path / "run" / "logs"
     assert "scheduler SCHED_BATCH, nice 10" in (logs / "lifecycle_manager.log").read_text()
     assert "SCHED_BATCH" not in (logs / "control.log").read_text()

@@ -285,16 +285,26 @@ def test_only_a_process_of_background_nodes_goes_to_the_background(tmp_path):
 
 
 @pytest.mark.parametrize("grouping", ["isolated", "control", "single"])
-def test_in_real_time_the_recorder_and_the_manager_run_in_the_background(grouping):
-    """The runner's plan (and the launch file, which uses it): ``realtime.background`` for the
-    processes off the sample's path in real time only; not in lock-step (where the plant waits
-    for the recorder) and not under the realtime option (whose priorities order them)."""
+def test_the_background_mode_file_moves_only_the_processes_off_the_path(grouping):
+    """``config/modes/background.yaml`` names the recorder and the lifecycle manager; every
+    process of the plan that hosts a node of the sample's path stays on its scheduler (in the
+    single grouping the plant and the chain share one process, the recorder has its own), and
+    without the file nothing moves (the default graph)."""
     from throttle_bringup import graph
+    from throttle_core.config import config_dir
+    from throttle_nodes.process import realtime_settings
 
-    def background(**kw):
-        run = graph.plan("fig11_experiment_3hz", grouping=grouping, **kw)
-        return {n for n, v in run.overrides.items() if v.get("realtime.background")}
+    mode = config_dir() / "modes" / "background.yaml"
 
-    assert background(lockstep=False) == {"recorder", "lifecycle_manager"}
-    assert background(lockstep=True) == set()
-    assert background(lockstep=False, realtime=True) == set()
+    def background(extra):
+        run = graph.plan("fig11_experiment_3hz", grouping=grouping, extra_files=extra)
+        files = [str(f) for f in run.files]
+        out = set()
+        for process in run.processes:
+            classes = [type(n, (), {"NODE": n}) for n in process.nodes]
+            if realtime_settings(classes, files)[4]:
+                out.add(process.name)
+        return out
+
+    assert background([mode]) == {"recorder", "lifecycle_manager"}
+    assert background([]) == set()

@@ -178,19 +178,13 @@ def node_overrides(
             values["node_names"] = ",".join(registry.managed_names(names))
         if spec.role == "recorder":
             values.update(bag_path=str(bag_path or ""), storage=storage)
-        fast = spec.role in REALTIME_ROLES
         if realtime:
+            fast = spec.role in REALTIME_ROLES
             values["realtime.priority"] = (
                 DRIVER_PRIORITY if spec.role == "plant" else REALTIME_PRIORITY if fast else 0
             )
             if pins and name in pins:
                 values["realtime.cpus"] = pins[name]
-        elif not lockstep and not fast:
-            # off the sample's path, in real time: SCHED_BATCH at nice 10, so the recorder's and
-            # the manager's wake-ups wait for the chain (realtime.run_in_background).  Not in
-            # lock-step, where the plant waits for the recorder (measured 2-8 % slower), nor
-            # under the realtime option, whose priorities already order them
-            values["realtime.background"] = True
         out[name] = values
     return out
 

@@ -209,9 +209,9 @@ RT_BACKGROUND = Param(
     False,
     "Run the node's process under SCHED_BATCH at nice 10 (no privilege needed), for a process "
     "off the sample's path: its wake-ups then do not preempt the plant or the control chain. "
-    "The runner and the launch file set it for the recorder and the lifecycle manager in real "
-    "time without the realtime option; a process hosting a node without it, or with a "
-    "realtime.priority, is left on its scheduler (README, Timing)",
+    "config/modes/background.yaml sets it for the recorder and the lifecycle manager; a "
+    "process hosting a node without it, or with a realtime.priority, is left on its scheduler "
+    "(README, Timing)",
     read_only=True,
 )
 

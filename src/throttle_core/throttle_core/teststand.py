@@ -634,6 +634,82 @@ def model_error_report(maps: EngineMaps, engine: TestStandEngine, plate_deg=(20.
     return rows
 
 
+def _bisect(f, lo, hi, target, iterations=60):
+    """``x`` in [lo, hi] with ``f(x) = target``, ``f`` increasing (the nearer end if outside)."""
+    for _ in range(iterations):
+        mid = 0.5 * (lo + hi)
+        if f(mid) < target:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+#: The sine references of the paper's claim (1-3 Hz, +/-100 rpm) and of #13's 4-5 Hz (+/-50).
+SINES = ((1.0, 100.0), (2.0, 100.0), (3.0, 100.0), (4.0, 50.0), (5.0, 50.0))
+
+
+def plate_demand(engine: TestStandEngine, freq_hz, amplitude_rpm, speed_rpm=3000.0, points=720):
+    """The plate this engine needs to follow ``speed_rpm + amplitude_rpm*sin(2 pi f t)`` exactly.
+
+    Inverse dynamics over one period, quasi-steady and isothermal: the torque the
+    speed asks for, ``J*dw/dt + T_L + c*w`` (engine and dynamometer as one rigid
+    inertia), gives the manifold pressure whose steady torque it is
+    (:meth:`TestStandEngine.mean_torque`, bisection); the throttle must pass the
+    cylinders' flow plus what fills the manifold, ``V/(R T) dp/dt``, which gives the
+    plate (:meth:`TestStandEngine.throttle_flow`, bisection).  The cycle's delay only
+    shifts this plate in time, so its rates hold whatever the delay.  No controller can
+    do with less plate travel: the figure bounds what any law asks of the stepper.
+    Returns the plate's range [deg], its largest rate [deg/s] and largest move in one
+    12 ms sample [deg], and whether the flow needed exceeds the open plate's.
+    """
+    omega_ref = 2.0 * math.pi * freq_hz
+    w0, amp = rpm_to_rad_s(speed_rpm), rpm_to_rad_s(amplitude_rpm)
+    load = float(engine.load(0.0, w0))
+    pressure0, temp, _ = engine.equilibrium(w0, load)
+    s = engine.spec
+    period = 1.0 / freq_hz
+    times = [k * period / points for k in range(points)]
+    speeds = [w0 + amp * math.sin(omega_ref * t) for t in times]
+    pressures = []
+    for t, w in zip(times, speeds):
+        need = engine.inertia * amp * omega_ref * math.cos(omega_ref * t) + load
+        need += s.dyno_viscous * w
+        pressures.append(
+            _bisect(lambda p, w=w: engine.mean_torque(w, p, temp), 1000.0, s.p_ambient, need)
+        )
+    step = period / points
+    plates, saturated = [], False
+    lo, hi = engine.plate_range
+    for k, (w, p) in enumerate(zip(speeds, pressures)):
+        dp = (pressures[(k + 1) % points] - pressures[k - 1]) / (2.0 * step)
+        flow = engine.cylinder_flow(w, p, temp) + s.volume / (R_AIR * temp) * dp
+        saturated |= flow > engine.throttle_flow(hi, p)
+        plates.append(_bisect(lambda a, p=p: engine.throttle_flow(a, p), lo, hi, flow))
+    rates = [(plates[(k + 1) % points] - plates[k - 1]) / (2.0 * step) for k in range(points)]
+    per_sample = round(SAMPLE_PERIOD_S / step)
+    moves = [abs(plates[(k + per_sample) % points] - plates[k]) for k in range(points)]
+    return {
+        "sine": f"{freq_hz:g} Hz +/-{amplitude_rpm:g} rpm",
+        "plate_min_deg": math.degrees(min(plates)),
+        "plate_max_deg": math.degrees(max(plates)),
+        "rate_deg_s": math.degrees(max(abs(r) for r in rates)),
+        "move_deg": math.degrees(max(moves)),
+        "saturated": saturated,
+        "pressure_mean": pressure0,
+    }
+
+
+def plate_demand_report(engine: TestStandEngine, sines=SINES) -> list:
+    """:func:`plate_demand` for each sine, beside the stepper's pull-out rate."""
+    rows = []
+    for freq, amp in sines:
+        row = plate_demand(engine, freq, amp)
+        row["of_pull_out_pct"] = 100.0 * math.radians(row["rate_deg_s"]) / engine.step_loss_rate
+        rows.append(row)
+    return rows
+
+
 def main(argv=None) -> int:
     """``python -m throttle_core.teststand``: print the model error report."""
     maps = EngineMaps.from_file(default_maps_file())

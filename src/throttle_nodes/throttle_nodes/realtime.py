@@ -20,6 +20,13 @@ actuator's watchdog to trip when its own process was not held too.  UDP on
 the loopback was measured to cost 0.1-0.6 ms of latency median in real time
 and nothing in lock-step (README, Timing).
 
+Without a priority, ``realtime.background`` puts a process off the sample's
+path under ``SCHED_BATCH`` at nice 10 (:func:`run_in_background`, no
+privilege needed): ``config/modes/background.yaml`` sets it for the recorder
+and the lifecycle manager, so their wake-ups wait for the plant and the chain
+instead of preempting them (opt-in: measured side by side, its effect was
+within the host's spread; README, Timing).
+
 Every step reports what it did or why it could not (not root, no RT budget,
 fewer CPUs than asked): :func:`apply` returns the lines, the nodes log them and
 put them on ``/diagnostics``.  With priority 0 nothing is changed but the
@@ -162,11 +169,9 @@ def run_in_background() -> str:
     sched(7): the scheduler takes a batch thread for CPU-bound, so its wake-ups do not preempt
     a running thread, and nice 10 gives it a tenth of a default thread's share; neither needs a
     privilege.  The recorder and the lifecycle manager then wait for the plant and the chain
-    instead of cutting into their sample.  Measured, control grouping without the realtime
-    option, alternating pairs of 30 s runs: the latency median lower or the same in 7 of 7
-    pairs (idle and beside two busy loops), fewer late commands beside the busy loops, every
-    bag complete (README, Timing).  Called before the process starts a thread, so every thread
-    rclpy and DDS start inherit it.
+    instead of cutting into their sample (``make timing-background`` compares it with the
+    default side by side).  Called before the process starts a thread, so every thread rclpy
+    and DDS start inherit it.
     """
     try:
         os.sched_setscheduler(0, os.SCHED_BATCH, os.sched_param(0))
