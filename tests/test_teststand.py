@@ -14,6 +14,8 @@ from throttle_core.teststand import (
     PSI_CHOKED,
     TestStandEngine,
     model_error_report,
+    plate_demand,
+    plate_trajectory,
 )
 from throttle_core.units import R_AIR, rad_s_to_rpm, rpm_to_rad_s
 
@@ -188,3 +190,46 @@ def test_load_steps_reach_the_crank_through_the_absorber_lag():
     absorber = e.state[6]
     assert (absorber - 67.7) / 20.0 == pytest.approx(1.0 - math.exp(-0.036 / 0.04), abs=0.03)
     assert EVENT == pytest.approx(2.0 * math.pi / 3.0)
+
+
+def test_the_plate_a_perfect_track_needs_holds_the_inertia_torque_at_its_peak():
+    """:func:`plate_trajectory` against :meth:`TestStandEngine.equilibrium`, a separate bisection
+    with its own temperature iteration.  At t = 0 of ``w0 + a*sin(W t)`` the speed is ``w0`` and
+    the acceleration its largest, ``a*W``: the engine must hold ``T_L + J*a*W`` at ``w0``, which
+    is the equilibrium plate for that load.  At 0.25 Hz +/-20 rpm that is 1.25 N m above the
+    67.7 N m load, and the manifold's filling term (time constant ~ 4 pi V/(eta V_d w) = 77 ms,
+    W*tau = 0.12) is negligible there, so the two agree to 0.01 deg (measured 0.003); half a
+    period later the same holds for ``T_L - J*a*W``."""
+    engine = TestStandEngine(inertia=0.38)
+    w0 = rpm_to_rad_s(3000.0)
+    load = float(engine.load(0.0, w0))
+    freq, amp = 0.25, 20.0
+    times, plates = plate_trajectory(engine, freq, amp)
+    torque = 0.38 * rpm_to_rad_s(amp) * 2.0 * math.pi * freq
+    assert torque == pytest.approx(1.25, abs=0.01)
+    half = len(times) // 2
+    assert times[half] == pytest.approx(0.5 / freq)
+    for k, need in ((0, load + torque), (half, load - torque)):
+        want = engine.equilibrium(w0, need)[2]
+        assert math.degrees(abs(plates[k] - want)) < 0.01, (k, plates[k], want)
+
+
+def test_a_perfect_5hz_track_needs_most_of_the_steppers_pull_out_rate():
+    """What the README's known limit rests on: a 5 Hz +/-50 rpm sine asks the plate to swing
+    about 13-50 deg at up to ~580 deg/s, 80 % of the test stand's 720 deg/s pull-out, with no
+    controller's correction on top; 3 Hz +/-100 rpm needs under half of it (~275 deg/s).  The
+    torque swing J*a*W is 62.5 N m at 5 Hz +/-50 rpm against 75.0 N m at 3 Hz +/-100 rpm, yet the
+    plate must move faster at 5 Hz: the rate grows with W times the swing, and the swing with the
+    manifold's filling (W*tau 2.4 against 1.5) and the flow's flattening at small angles."""
+    engine = TestStandEngine(inertia=0.38)
+    pull_out = math.degrees(engine.step_loss_rate)
+    assert pull_out == pytest.approx(720.0)
+    fast = plate_demand(engine, 5.0, 50.0)
+    slow = plate_demand(engine, 3.0, 100.0)
+    assert fast["beyond_open"] == slow["beyond_open"] == "no"
+    assert 0.75 * pull_out < fast["rate_deg_s"] < pull_out
+    assert fast["move_deg"] < pull_out * 0.012  # 8.64 deg a sample
+    assert slow["rate_deg_s"] < 0.5 * pull_out
+    # a linear system's rate is proportional to the amplitude: small sines at 3 Hz
+    small = [plate_demand(engine, 3.0, a)["rate_deg_s"] for a in (5.0, 10.0)]
+    assert small[1] / small[0] == pytest.approx(2.0, rel=0.02)

@@ -634,7 +634,7 @@ def model_error_report(maps: EngineMaps, engine: TestStandEngine, plate_deg=(20.
     return rows
 
 
-def _bisect(f, lo, hi, target, iterations=60):
+def _bisect(f, lo, hi, target, iterations=50):
     """``x`` in [lo, hi] with ``f(x) = target``, ``f`` increasing (the nearer end if outside)."""
     for _ in range(iterations):
         mid = 0.5 * (lo + hi)
@@ -649,27 +649,27 @@ def _bisect(f, lo, hi, target, iterations=60):
 SINES = ((1.0, 100.0), (2.0, 100.0), (3.0, 100.0), (4.0, 50.0), (5.0, 50.0))
 
 
-def plate_demand(engine: TestStandEngine, freq_hz, amplitude_rpm, speed_rpm=3000.0, points=720):
-    """The plate this engine needs to follow ``speed_rpm + amplitude_rpm*sin(2 pi f t)`` exactly.
+def plate_trajectory(engine: TestStandEngine, freq_hz, amplitude_rpm, speed_rpm=3000.0, points=360):
+    """The plate this engine needs to follow ``speed_rpm + amplitude_rpm*sin(2 pi f t)`` exactly:
+    ``(times [s], plates [rad])`` over one period.
 
-    Inverse dynamics over one period, quasi-steady and isothermal: the torque the
-    speed asks for, ``J*dw/dt + T_L + c*w`` (engine and dynamometer as one rigid
-    inertia), gives the manifold pressure whose steady torque it is
-    (:meth:`TestStandEngine.mean_torque`, bisection); the throttle must pass the
-    cylinders' flow plus what fills the manifold, ``V/(R T) dp/dt``, which gives the
-    plate (:meth:`TestStandEngine.throttle_flow`, bisection).  The cycle's delay only
-    shifts this plate in time, so its rates hold whatever the delay.  No controller can
-    do with less plate travel: the figure bounds what any law asks of the stepper.
-    Returns the plate's range [deg], its largest rate [deg/s] and largest move in one
-    12 ms sample [deg], and whether the flow needed exceeds the open plate's.
+    Inverse dynamics, quasi-steady and isothermal: the torque the speed asks for,
+    ``J*dw/dt + T_L + c*w`` (engine and dynamometer as one rigid inertia), gives the
+    manifold pressure whose steady torque it is (:meth:`TestStandEngine.mean_torque`,
+    bisection); the throttle must pass the cylinders' flow plus what fills the
+    manifold, ``V/(R T) dp/dt``, which gives the plate
+    (:meth:`TestStandEngine.throttle_flow`, bisection; the open plate where that is not
+    enough, flagged by :func:`plate_demand`).  The cycle's delay only shifts this plate
+    in time, so its rates hold whatever the delay, and no controller can follow the sine
+    with less plate travel.
     """
     omega_ref = 2.0 * math.pi * freq_hz
     w0, amp = rpm_to_rad_s(speed_rpm), rpm_to_rad_s(amplitude_rpm)
     load = float(engine.load(0.0, w0))
-    pressure0, temp, _ = engine.equilibrium(w0, load)
+    _, temp, _ = engine.equilibrium(w0, load)
     s = engine.spec
-    period = 1.0 / freq_hz
-    times = [k * period / points for k in range(points)]
+    step = 1.0 / freq_hz / points
+    times = [k * step for k in range(points)]
     speeds = [w0 + amp * math.sin(omega_ref * t) for t in times]
     pressures = []
     for t, w in zip(times, speeds):
@@ -678,25 +678,35 @@ def plate_demand(engine: TestStandEngine, freq_hz, amplitude_rpm, speed_rpm=3000
         pressures.append(
             _bisect(lambda p, w=w: engine.mean_torque(w, p, temp), 1000.0, s.p_ambient, need)
         )
-    step = period / points
-    plates, saturated = [], False
     lo, hi = engine.plate_range
+    plates = []
     for k, (w, p) in enumerate(zip(speeds, pressures)):
         dp = (pressures[(k + 1) % points] - pressures[k - 1]) / (2.0 * step)
         flow = engine.cylinder_flow(w, p, temp) + s.volume / (R_AIR * temp) * dp
-        saturated |= flow > engine.throttle_flow(hi, p)
-        plates.append(_bisect(lambda a, p=p: engine.throttle_flow(a, p), lo, hi, flow))
-    rates = [(plates[(k + 1) % points] - plates[k - 1]) / (2.0 * step) for k in range(points)]
+        plate = _bisect(lambda a, p=p: engine.throttle_flow(a, p), lo, hi, flow)
+        plates.append(hi + 1.0 if flow > engine.throttle_flow(hi, p) else plate)
+    return times, plates
+
+
+def plate_demand(engine: TestStandEngine, freq_hz, amplitude_rpm, **kwargs) -> dict:
+    """What :func:`plate_trajectory` asks of the stepper: the plate's range [deg], its largest
+    rate [deg/s] and largest move in one 12 ms sample [deg], and whether the flow needed
+    exceeds the open plate's (``beyond_open``)."""
+    times, plates = plate_trajectory(engine, freq_hz, amplitude_rpm, **kwargs)
+    hi = engine.plate_range[1]
+    beyond = any(p > hi for p in plates)
+    plates = [min(p, hi) for p in plates]
+    n, step = len(plates), times[1] - times[0]
+    rates = [(plates[(k + 1) % n] - plates[k - 1]) / (2.0 * step) for k in range(n)]
     per_sample = round(SAMPLE_PERIOD_S / step)
-    moves = [abs(plates[(k + per_sample) % points] - plates[k]) for k in range(points)]
+    moves = [abs(plates[(k + per_sample) % n] - plates[k]) for k in range(n)]
     return {
         "sine": f"{freq_hz:g} Hz +/-{amplitude_rpm:g} rpm",
         "plate_min_deg": math.degrees(min(plates)),
         "plate_max_deg": math.degrees(max(plates)),
         "rate_deg_s": math.degrees(max(abs(r) for r in rates)),
         "move_deg": math.degrees(max(moves)),
-        "saturated": saturated,
-        "pressure_mean": pressure0,
+        "beyond_open": "yes" if beyond else "no",
     }
 
 
@@ -725,6 +735,27 @@ def main(argv=None) -> int:
                 ("test_stand", "test stand"),
                 ("unit", "unit"),
                 ("error_pct", "model error [%]"),
+            ],
+        )
+    )
+    print()
+    print(
+        "The plate a perfect track needs (inverse dynamics over one period, quasi-steady and "
+        f"isothermal, about 3000 rpm), against the stepper's pull-out rate "
+        f"({math.degrees(engine.step_loss_rate):.0f} deg/s, "
+        f"{math.degrees(engine.step_loss_rate) * SAMPLE_PERIOD_S:.2f} deg a sample):"
+    )
+    print(
+        table(
+            plate_demand_report(engine),
+            [
+                ("sine", "reference"),
+                ("plate_min_deg", "plate from [deg]"),
+                ("plate_max_deg", "to [deg]"),
+                ("rate_deg_s", "fastest [deg/s]"),
+                ("move_deg", "most in 12 ms [deg]"),
+                ("of_pull_out_pct", "of pull-out [%]"),
+                ("beyond_open", "beyond the open plate"),
             ],
         )
     )
