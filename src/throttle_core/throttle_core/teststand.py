@@ -739,11 +739,11 @@ def main(argv=None) -> int:
         )
     )
     print()
+    pull_out = math.degrees(engine.step_loss_rate)
+    print("The plate a perfect track needs about 3000 rpm (inverse dynamics over one period,")
     print(
-        "The plate a perfect track needs (inverse dynamics over one period, quasi-steady and "
-        f"isothermal, about 3000 rpm), against the stepper's pull-out rate "
-        f"({math.degrees(engine.step_loss_rate):.0f} deg/s, "
-        f"{math.degrees(engine.step_loss_rate) * SAMPLE_PERIOD_S:.2f} deg a sample):"
+        f"quasi-steady, isothermal), against the stepper's pull-out rate ({pull_out:.0f} deg/s, "
+        f"{pull_out * SAMPLE_PERIOD_S:.2f} deg a sample):"
     )
     print(
         table(
