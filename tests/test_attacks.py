@@ -12,22 +12,30 @@ from throttle_bringup.attacks import CASES, run_campaign
 
 def test_fast_attacks_pass(tmp_path):
     """A second commander trips the actuator; an unknown sensor publisher stamped +1 h is refused,
-    goes safe, and the filters process genuine samples within 1 s of it leaving; hostile parameter
-    requests are answered with failures and at most 2 of 417 commands are late (the suite runs
-    beside other work; the campaign asks for none); a node started by hand with a misspelt key
-    exits 2 naming it."""
+    goes safe, and the filters process genuine samples within 1 s of it leaving; a flood of
+    future-stamped messages on a topic between the control container's nodes is never taken
+    (the container's bus), its publisher is reported and the actuator goes safe; hostile
+    parameter requests are answered with failures and at most 2 of 417 commands are late (the
+    suite runs beside other work; the campaign asks for none); a node started by hand with a
+    misspelt key exits 2 naming it."""
     rows = run_campaign(fast=True, out=tmp_path, progress=False)
     skip_if_the_host_stole(rows)
     fast = [c.name for c in CASES if c.fast]
     assert [r["case"] for r in rows] == [*fast, "node_start_typo"]
-    assert fast == ["second_command_publisher", "future_sensor_sample", "hostile_parameters"]
+    assert fast == [
+        "second_command_publisher",
+        "future_sensor_sample",
+        "future_flood",
+        "hostile_parameters",
+    ]
     failed = [(r["case"], r["observed"]) for r in rows if not r["pass"]]
     assert not failed, failed
-    for row in rows[:3]:
+    for row in rows[:4]:
         assert "plate beyond the controller by 0.00 deg" in row["observed"], row
     assert "refused 1 (engine/speed future)" in rows[1]["observed"]
-    assert "type99: refused" in rows[2]["observed"] and "huge: refused" in rows[2]["observed"]
-    late = int(rows[2]["observed"].split(" late commands")[0].rsplit(" ", 1)[-1])
+    assert "manifold_surface took none of them (0 refused)" in rows[2]["observed"]
+    assert "type99: refused" in rows[3]["observed"] and "huge: refused" in rows[3]["observed"]
+    late = int(rows[3]["observed"].split(" late commands")[0].rsplit(" ", 1)[-1])
     assert late <= 2  # of 417 samples: the campaign itself (make attacks) asks for 0
 
 

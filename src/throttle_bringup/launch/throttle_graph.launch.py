@@ -22,6 +22,7 @@ from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
 from throttle_bringup.graph import DEFAULT_NAMESPACE, plan, remappings, write_overrides
+from throttle_core import registry
 
 ARGUMENTS = (
     ("scenario", "", "scenario name of config/scenarios (or a path); empty: defaults.yaml only"),
@@ -34,7 +35,7 @@ ARGUMENTS = (
     ),
     (
         "grouping",
-        "control",
+        registry.DEFAULT_GROUPING,
         "nodes per process: isolated (one each), control (the control chain "
         "composed in one throttle_container), single (the plant too)",
     ),

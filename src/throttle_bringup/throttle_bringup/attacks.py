@@ -61,7 +61,7 @@ from throttle_core.registry import TOPICS
 from throttle_core.schemas import SAMPLE_PERIOD_S
 from throttle_core.timing import ns
 from throttle_core.units import rad_s_to_rpm, rpm_to_rad_s
-from throttle_nodes import interfaces as itf, realtime as rt
+from throttle_nodes import interfaces as itf, local, realtime as rt
 
 from .faults import (
     armed_before,
@@ -133,10 +133,15 @@ class Attacker:
                 self.codecs[topic].msg_class, topic, itf.topic_qos(topic)
             )
             # a message sent before discovery matched the graph's subscribers is lost unseen:
-            # wait for every subscriber the run has on this topic (on a busy machine, seconds),
-            # then a moment more: each reader matches this writer on its own, and drops what
-            # it is sent before it has (a lone future-stamped sample went unseen so)
-            need = len(registry.subscribers(topic, self.names)) if self.names else 1
+            # wait for every DDS reader the run has on this topic (on a busy machine, seconds;
+            # not the control container's nodes that hear it on their bus), then a moment more:
+            # each reader matches this writer on its own, and drops what it is sent before it
+            # has (a lone future-stamped sample went unseen so)
+            # the campaign's runs take the runner's default grouping
+            groups = (
+                registry.process_groups(registry.DEFAULT_GROUPING, self.names) if self.names else []
+            )
+            need = len(local.dds_subscribers(topic, groups)) if self.names else 1
             _wait_for(lambda: pub.get_subscription_count() >= need, 10.0)
             if settle:
                 time.sleep(READER_SETTLE_S)
@@ -575,17 +580,37 @@ def check_held_reference(ev):
 
 
 def check_estimates(ev):
-    """The foreign estimates were never used: a second publisher (ERROR), estimates frozen."""
+    """The foreign estimates were never used: a second publisher (ERROR), estimates frozen, and
+    none of its messages taken (the control container's nodes hear ``adaptation/estimates`` on
+    their own bus, :mod:`throttle_nodes.local`, so not even one reaches the stamp gate)."""
     seen = _said(ev, "manifold_surface", "more than one publisher") or _said(
         ev, "speed_surface", "more than one publisher"
     )
     future = _refused(ev["diag"], "speed_surface", "adaptation/estimates", "future")
-    return seen, (
-        f"second publisher reported, its estimates ignored ({future} refused as future-stamped "
-        "by speed_surface)"
+    return seen and future == 0, (
+        f"second publisher reported, its estimates never taken ({future} refused as "
+        "future-stamped by speed_surface: the chain hears that topic on its own bus)"
         if seen
         else "second publisher NOT reported"
     )
+
+
+def check_untaken_and_trip(node, topic):
+    """A second publisher on a topic between the container's nodes: none of its messages taken
+    at ``node`` (it hears ``topic`` on the container's bus), reported, and the actuator went
+    safe (a sample input with two publishers counts as NaN)."""
+
+    def check(ev):
+        taken = _refused(ev["diag"], node, topic)
+        seen = _said(ev, node, "more than one publisher")
+        ok, note = check_trip(ev)
+        return ok and seen and taken == 0, (
+            f"{node} took none of them ({taken} refused), reported the second publisher"
+            + ("" if seen else " NOT")
+            + f"; {note}"
+        )
+
+    return check
 
 
 def check_refused_and_trip(node, *words):
@@ -718,7 +743,7 @@ CASES = [
     ),
     Case(
         "future_estimates",
-        "ct_hat 0.01 stamped +1 h: refused, the estimates frozen while two publishers, no trip",
+        "ct_hat 0.01 stamped +1 h: never taken, the estimates frozen while two publishers, no trip",
         act_future_estimates,
         check_estimates,
     ),
@@ -736,15 +761,16 @@ CASES = [
         "future",
         fast=True,
     ),
-    _sensor_case(
+    Case(
         "future_flood",
-        "1000 future-stamped sensor_filters/state: refused, bounded queues; the actuator trips, "
-        "then computes on genuine samples again",
+        "1000 future-stamped sensor_filters/state: none taken (the chain hears that topic on its "
+        "container's bus); the second publisher trips the actuator, which then computes on "
+        "genuine samples again",
         act_future_flood,
-        "future",
-        node="manifold_surface",
-        topic="sensor_filters/state",
+        check_untaken_and_trip("manifold_surface", "sensor_filters/state"),
+        trips=True,
         recovers=("manifold_surface/state", "s2_kg"),
+        fast=True,
     ),
     _sensor_case(
         "malformed_joint_state",

@@ -39,6 +39,7 @@ import yaml
 
 from throttle_bags.analysis import diagnostics_summary
 from throttle_bags.reader import aligned, read_bag
+from throttle_core import registry
 from throttle_core.config import default_maps_file, load_scenario
 from throttle_core.maps import MapError
 from throttle_core.metrics import tracking_error
@@ -74,7 +75,7 @@ def _runner(
     plant=None,
     nodes=None,
     duration=3.0,
-    grouping="control",
+    grouping=registry.DEFAULT_GROUPING,
     realtime=False,
     **kw,
 ):
@@ -554,7 +555,7 @@ def run_campaign(
     fast=False,
     out: Path | None = None,
     progress=True,
-    grouping="control",
+    grouping=registry.DEFAULT_GROUPING,
     realtime: bool | None = None,
 ) -> list[dict]:
     """Run the cases; one row each.
@@ -672,7 +673,10 @@ def main(argv=None) -> int:
     """Command line: run the campaign, print its table; exit 1 if any case failed."""
     parser = campaign_parser(__doc__.splitlines()[0], "real-time cases")
     parser.add_argument(
-        "--grouping", nargs="*", default=["control"], choices=("isolated", "control", "single")
+        "--grouping",
+        nargs="*",
+        default=[registry.DEFAULT_GROUPING],
+        choices=tuple(registry.GROUPINGS),
     )
     args = parser.parse_args(argv)
     realtime = chosen_realtime(args)

@@ -83,7 +83,7 @@ def plan(
     *,
     controller: str | None = None,
     lockstep: bool = True,
-    grouping: str = "control",
+    grouping: str = registry.DEFAULT_GROUPING,
     roles=None,
     bag_path: str | None = None,
     storage: str = "mcap",

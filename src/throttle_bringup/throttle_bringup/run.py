@@ -42,6 +42,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from throttle_bags.analysis import analyse_run
+from throttle_core import registry
 from throttle_core.config import load_scenario
 from throttle_core.maps import MapError
 from throttle_core.parameters import ParameterError
@@ -150,7 +151,7 @@ class GraphRunner:
         scenario: str | None,
         *,
         lockstep: bool = True,
-        grouping: str = "control",
+        grouping: str = registry.DEFAULT_GROUPING,
         controller: str | None = None,
         namespace: str = DEFAULT_NAMESPACE,
         out: Path | None = None,
@@ -441,8 +442,8 @@ def main(argv=None) -> int:
     )
     parser.add_argument(
         "--grouping",
-        choices=("isolated", "control", "single"),
-        default="control",
+        choices=tuple(registry.GROUPINGS),
+        default=registry.DEFAULT_GROUPING,
         help="nodes per process (default: the control chain composed)",
     )
     parser.add_argument(

@@ -499,6 +499,9 @@ OPTIONAL_ROLES = ("plant", "reference", "recorder")
 #: How the nodes are grouped into processes.  ``isolated``: one process per node;
 #: ``control``: the control chain (filters, reference, controller) in one process, the plant,
 #: the recorder and the lifecycle manager apart; ``single``: the plant joins the control chain.
+#: The grouping of a run that names none: the control chain composed, the plant and the
+#: recorder apart (the runner, the launch file, the campaigns).
+DEFAULT_GROUPING = "control"
 GROUPINGS = {
     "isolated": {},
     "control": {"control": ("sensing", "reference", "controller")},

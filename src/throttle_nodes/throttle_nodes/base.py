@@ -85,6 +85,7 @@ from throttle_core.timing import (
 )
 
 from . import interfaces as itf
+from . import local
 
 LEVELS = {
     OK: DiagnosticStatus.OK,
@@ -425,8 +426,10 @@ class NodeBase:
 
     # ------------------------------------------------------------ outputs and inputs
     def create_outputs(self):
-        """A codec and a publisher per output of the node's spec (``/clock`` in lock-step only)."""
+        """A codec and a publisher per output of the node's spec (``/clock`` in lock-step only);
+        the outputs the container's own nodes take go on its bus as well (:mod:`.local`)."""
         self._codecs, self._publishers_by_topic = {}, {}
+        self._local_outputs: dict = {}  # topic -> resolved name on the process's bus
         for topic in self.spec.outputs:
             if topic == itf.CLOCK and not self.lockstep:
                 continue
@@ -434,24 +437,36 @@ class NodeBase:
             self._publishers_by_topic[topic] = self.create_publisher(
                 self._codecs[topic].msg_class, topic, itf.writer_qos(topic)
             )
+            if local.BUS.takes(topic, self.spec.role):
+                self._local_outputs[topic] = resolved = self.resolve_topic_name(topic)
+                local.BUS.advertise(resolved)
 
     def publish_values(self, topic: str, stamp_ns: int, values: dict):
-        """Publish ``values`` on ``topic`` (an output made by :meth:`create_outputs`) as bytes."""
-        self._publishers_by_topic[topic].publish(self._codecs[topic].encode_bytes(stamp_ns, values))
+        """Publish ``values`` on ``topic`` (an output made by :meth:`create_outputs`) as bytes:
+        to DDS, and to the container's nodes that take it (after the present callback)."""
+        data = self._codecs[topic].encode_bytes(stamp_ns, values)
+        self._publishers_by_topic[topic].publish(data)
+        resolved = self._local_outputs.get(topic)
+        if resolved is not None:
+            local.BUS.post(resolved, data)
 
     def subscribe_checked(self, topic: str, callback, gate: StampGate | None = None):
         """Subscribe to ``topic``; ``callback(stamp_ns, values)`` gets only messages that pass.
 
         Oversized (bytes), malformed (codec) and, with ``gate``, future or
-        stale messages are refused and counted per reason.
+        stale messages are refused and counted per reason.  A topic that another node of the
+        container publishes comes over the container's bus, with no DDS reader
+        (:mod:`.local`; returns None then).
         """
         decoder = itf.codec(topic)
         cls = decoder.msg_class
+        bus = local.BUS
+        is_local = bus.takes(topic, self.spec.role)
 
         def on_bytes(data):
             if len(data) > itf.MAX_BYTES:
                 return self.refuse(topic, "oversized")
-            if topic in self._publisher_guards:
+            if topic in self._publisher_guards and not is_local:
                 # on every message: a reader has matched a writer before it accepts its first
                 # message, so none gets in unnoticed
                 self._check_publishers(topic)
@@ -467,7 +482,20 @@ class NodeBase:
                     return self.refuse(topic, f"stamp {why}")
             callback(stamp, values)
 
-        sub = self.create_subscription(cls, topic, on_bytes, itf.topic_qos(topic), raw=True)
+        if is_local:
+            bus.subscribe(self.resolve_topic_name(topic), on_bytes)
+            return None
+
+        def from_dds(data):
+            # what the callback publishes for the container's nodes goes out once it returns
+            bus.enter()
+            try:
+                on_bytes(data)
+            finally:
+                bus.leave()
+
+        reader = from_dds if bus.topics else on_bytes
+        sub = self.create_subscription(cls, topic, reader, itf.topic_qos(topic), raw=True)
         self._input_subs[topic] = sub
         return sub
 
@@ -558,7 +586,10 @@ class NodeBase:
         out = {"inputs_connected": all(v > 0 for k, v in out.items() if k != "clock.reader"), **out}
         for topic, pub in getattr(self, "_publishers_by_topic", {}).items():
             if TOPICS[topic].relative or topic == itf.CLOCK:
-                out[f"matched.{topic}"] = pub.get_subscription_count()
+                # the container's nodes that take it over the bus have no DDS reader
+                resolved = self._local_outputs.get(topic)
+                on_bus = len(local.BUS.subscribers.get(resolved, ())) if resolved else 0
+                out[f"matched.{topic}"] = pub.get_subscription_count() + on_bus
         out["ready"] = out["inputs_connected"] and self.is_ready()
         return out
 

@@ -41,7 +41,7 @@ from throttle_core.parameters import ParameterError
 from throttle_core.registry import NODES
 from throttle_core.schemas import REALTIME, RT_BACKGROUND
 
-from . import realtime
+from . import local, realtime
 from .base import ConfigurationError, param_files_in
 
 
@@ -214,6 +214,7 @@ def run(classes, args=None) -> int:
     nodes = []
     code = 0
     executor = None
+    bus = local.install([cls.NODE for cls in classes])
     try:
         executor = _executor()
         for cls in classes:
@@ -221,6 +222,13 @@ def run(classes, args=None) -> int:
             nodes.append(node)
             executor.add_node(node)
         share_clock(nodes)
+        if bus.topics:
+            parted = bus.unpublished()
+            if parted:
+                raise ConfigurationError(
+                    "remapped apart from their publishers in this container: " + ", ".join(parted)
+                )
+            report["intra-process"] = ", ".join(sorted(bus.topics)) + " (the container's bus)"
         # everything allocated at start-up moves out of the collector's way: later collections
         # scan only what the samples allocate, which is little and short-lived
         gc.collect()

@@ -1,0 +1,124 @@
+"""Intra-process delivery between the nodes of one container, as rclcpp's intra-process
+communication does and rclpy does not.
+
+In a container every message between two of its nodes went out through DDS and back in:
+serialised, sent over the loopback, received by a DDS thread, queued for the executor and
+taken again, on the sample's path and in the container's CPU time.  With a bus, a topic
+that a node of the container publishes and another of its nodes subscribes to (a *local*
+topic: :func:`local_topics`) reaches that subscriber straight from the publisher's bytes;
+DDS still carries it to every other process (the recorder, a tool).  The subscriber runs
+the same checks on those bytes as on a message from DDS (size, codec, stamp gate).
+
+Ordering: a message is delivered after the callback that published it has returned, never
+inside it, so no node is entered again in the middle of its own sample; the messages of one
+callback go out first in, first out (:meth:`LocalBus.leave`).  A subscriber of a local topic
+has no DDS reader for it, so no other process's message on that topic is ever taken: a
+second publisher there is seen in the graph's publisher count (the node's publisher guard,
+ten times a second) and its messages are never used.
+
+Only the control chain's roles take part (:data:`ROLES`): a plant in the container (the
+single grouping) keeps DDS, so its timer and its command callback never run a sample of the
+chain inside them.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+
+from throttle_core import registry
+from throttle_core.registry import NODES
+
+#: Roles whose nodes deliver to each other in one process.
+ROLES = ("sensing", "reference", "controller")
+
+
+def local_topics(names) -> frozenset:
+    """Topics that one of ``names`` (nodes of one process, :data:`ROLES` only) publishes and
+    another subscribes to."""
+    chain = [NODES[n] for n in names if NODES[n].role in ROLES]
+    published = {t for spec in chain for t in spec.outputs}
+    wanted = {i.topic for spec in chain for i in spec.inputs if i.kind != "pacing"}
+    return frozenset(published & wanted) if len(chain) > 1 else frozenset()
+
+
+def dds_subscribers(topic: str, groups) -> list[str]:
+    """The nodes of ``groups`` (``(process, [nodes])``, ``registry.process_groups``) that take
+    ``topic`` over DDS: every subscriber (``registry.subscribers``) but those that hear it on
+    their container's bus; what a publisher from outside the graph can reach."""
+    names = [n for _, members in groups for n in members]
+    on_bus = {
+        n
+        for _, members in groups
+        if topic in local_topics(members)
+        for n in members
+        if NODES[n].role in ROLES
+    }
+    return [n for n in registry.subscribers(topic, names) if n not in on_bus]
+
+
+class LocalBus:
+    """The container's deliveries: subscribers by resolved topic name, and a queue drained when
+    the outermost callback of the process returns."""
+
+    def __init__(self, topics=()):
+        self.topics = frozenset(topics)
+        self.subscribers: dict = {}  # resolved name -> [on_bytes]
+        self.publishers: set = set()  # resolved names a node of the bus publishes
+        self.delivered = 0
+        self._queue: deque = deque()
+        self._depth = 0
+
+    def takes(self, topic: str, role: str) -> bool:
+        """Whether a node of ``role`` uses the bus for ``topic``."""
+        return topic in self.topics and role in ROLES
+
+    def subscribe(self, resolved: str, on_bytes):
+        """``on_bytes(data)`` for each message published on ``resolved`` in the process."""
+        self.subscribers.setdefault(resolved, []).append(on_bytes)
+
+    def advertise(self, resolved: str):
+        """A node of the bus publishes ``resolved``."""
+        self.publishers.add(resolved)
+
+    def unpublished(self) -> list:
+        """Subscribed names no node of the bus publishes (a remapping that parted them)."""
+        return sorted(set(self.subscribers) - self.publishers)
+
+    def post(self, resolved: str, data: bytes):
+        """Queue ``data`` for the subscribers of ``resolved``; delivered when the present
+        callback returns (at once when no callback runs, as from a node's start-up)."""
+        for on_bytes in self.subscribers.get(resolved, ()):
+            self._queue.append((on_bytes, data))
+        if self._depth == 0:
+            self._drain()
+
+    def enter(self):
+        """A callback of the process starts (a DDS message, a timer)."""
+        self._depth += 1
+
+    def leave(self):
+        """The callback ends: the outermost one delivers what was published meanwhile."""
+        self._depth -= 1
+        if self._depth == 0:
+            self._drain()
+
+    def _drain(self):
+        self._depth += 1
+        try:
+            while self._queue:
+                on_bytes, data = self._queue.popleft()
+                self.delivered += 1
+                on_bytes(data)
+        finally:
+            self._depth -= 1
+
+
+#: The process's bus: no local topics until a container sets one (:func:`install`).
+BUS = LocalBus()
+
+
+def install(names) -> LocalBus:
+    """Give the process a bus for the local topics of ``names`` (before the nodes exist)."""
+    global BUS
+    BUS = LocalBus(local_topics(names))
+    return BUS
