@@ -11,7 +11,7 @@ WITH_ENV := . $(VENV)/bin/activate && . install/setup.sh &&
 SOURCES := $(shell find src -name '*.py' -o -name 'package.xml' -o -name 'setup.cfg' 2>/dev/null) \
            $(shell find config -type f 2>/dev/null)
 
-.PHONY: run test simulate figures faults attacks benchmark timing timing-idle timing-long timing-background join-stall heap-reserve robustness calibrate montecarlo readme lint defaults clean
+.PHONY: run test simulate figures faults attacks benchmark timing timing-idle timing-long timing-background timing-ipc join-stall heap-reserve robustness calibrate montecarlo readme lint defaults clean
 
 $(VENV)/.installed: requirements.txt requirements-dev.txt
 	$(PYTHON) -m venv $(VENV)
@@ -88,6 +88,12 @@ timing-background: install/.built
 	$(WITH_ENV) python benchmarks/graph_timing.py --seconds 30 --groupings control \
 	    --realtime off,background --load idle,busy --repeats 3 --no-lockstep \
 	    --out results/timing_background
+
+## The control container with its bus and without (use_intra_process_comms off), alternating,
+## real time idle and busy, and lock-step (results/timing_ipc).
+timing-ipc: install/.built
+	$(WITH_ENV) python benchmarks/graph_timing.py --seconds 20 --groupings control \
+	    --realtime off --load idle,busy --ipc on,off --repeats 3 --out results/timing_ipc
 
 ## Processes joining the domain of a real-time run, beside two busy loops (results/join_stall).
 join-stall: install/.built

@@ -55,8 +55,10 @@ import numpy as np
 from throttle_bags.analysis import diagnostics_summary, outcome
 from throttle_bags.reader import aligned, read_bag
 from throttle_bringup.run import GraphRunner, steal_ms
+from throttle_core import registry
 from throttle_core.config import config_dir
 from throttle_core.report import markdown_table, table
+from throttle_core.schemas import INTRA_PROCESS
 
 SCENARIO = "fig11_experiment_3hz"
 H = 0.012
@@ -111,15 +113,22 @@ LOADS = {"idle": (0, False), "busy": (2, False), "poll": (len(os.sched_getaffini
 MODES = {"off": "off", "on": "on", "background": "off, background"}
 
 
-def realtime_run(grouping, mode, load, seconds, folder) -> dict:
-    """One real-time run (``mode`` of :data:`MODES`); its figures."""
+def _without_ipc(ipc: bool) -> dict:
+    """Parameters that take the container's nodes off its bus (``use_intra_process_comms``)."""
+    if ipc:
+        return {}
+    return {name: {INTRA_PROCESS.name: False} for name in registry.node_names()}
+
+
+def realtime_run(grouping, mode, load, seconds, folder, ipc=True) -> dict:
+    """One real-time run (``mode`` of :data:`MODES`; ``ipc``: the container's bus); its figures."""
     runner = GraphRunner(
         SCENARIO,
         lockstep=False,
         grouping=grouping,
         realtime=mode == "on",
         out=folder,
-        extra_params={"engine_plant": {"duration_s": float(seconds)}},
+        extra_params={"engine_plant": {"duration_s": float(seconds)}, **_without_ipc(ipc)},
         extra_files=[config_dir() / "modes" / "background.yaml"] if mode == "background" else (),
     )
     with Load(*LOADS[load]):
@@ -140,6 +149,7 @@ def realtime_run(grouping, mode, load, seconds, folder) -> dict:
         "grouping": grouping,
         "realtime": MODES[mode],
         "load": load,
+        "ipc": "on" if ipc else "off",
         "seconds": seconds,
         "ok": result.ok,
         "rate_hz": 1.0 / float(np.mean(gaps)),
@@ -171,11 +181,13 @@ def _realtime_report(data) -> dict:
     return {k: v for k, v in diag.items() if k.startswith("realtime.")}
 
 
-def lockstep_run(grouping, folder) -> dict:
-    """One lock-step run of the scenario's 10 s; its speed."""
-    result = GraphRunner(SCENARIO, grouping=grouping, out=folder).run(timeout_s=600)
+def lockstep_run(grouping, folder, ipc=True) -> dict:
+    """One lock-step run of the scenario's 10 s (``ipc``: the container's bus); its speed."""
+    runner = GraphRunner(SCENARIO, grouping=grouping, out=folder, extra_params=_without_ipc(ipc))
+    result = runner.run(timeout_s=600)
     return {
         "grouping": grouping,
+        "ipc": "on" if ipc else "off",
         "ok": result.ok,
         "simulated_s": 10.0,
         "wall_s": result.wall_s,
@@ -234,7 +246,14 @@ def markdown(results) -> str:
         "summed):",
         "",
     ]
-    heads = ["grouping", "realtime", "load", "rate [Hz]", "jitter [ms]", "longest gap [ms]"]
+    # the container's bus: a column only where a run went without it (--ipc)
+    split = any(r.get("ipc") == "off" for r in results["runs"])
+
+    def ipc(r) -> list:
+        return [r.get("ipc", "on")] if split else []
+
+    heads = ["grouping", *(["intra-process"] if split else []), "realtime", "load", "rate [Hz]"]
+    heads += ["jitter [ms]", "longest gap [ms]"]
     heads += ["latency median / p99 / max [ms]", "late (> 12 ms, or never)", "false trips"]
     heads += ["holds (plate safe) [ms]", "driver closed the plate (periods)"]
     heads += ["CPU % (largest process)", "sample path waited for a CPU [ms per sample]"]
@@ -243,7 +262,7 @@ def markdown(results) -> str:
     for r in results["realtime"]:
         cpu = _largest(r["cpu_percent"])
         cells.append(
-            [r["grouping"], r["realtime"], r["load"], f"{r['rate_hz']:.2f}"]
+            [r["grouping"], *ipc(r), r["realtime"], r["load"], f"{r['rate_hz']:.2f}"]
             + [f"{r['jitter_ms']:.2f}", f"{r['longest_gap_ms']:.1f}"]
             + [
                 f"{r['latency_median_ms']:.2f} / {r['latency_p99_ms']:.2f} / "
@@ -263,23 +282,24 @@ def markdown(results) -> str:
         lines += ["", "Each run, latency median / p99 [ms]:", ""]
         each: dict = {}
         for r in (r for r in results["runs"] if "load" in r):
-            key = (r["grouping"], r["realtime"], r["load"])
+            key = (r["grouping"], *ipc(r), r["realtime"], r["load"])
             each.setdefault(key, []).append(
                 f"{r['latency_median_ms']:.2f} / {r['latency_p99_ms']:.2f}"
             )
         lines.append(
             markdown_table(
-                ["grouping", "realtime", "load", "runs"],
+                ["grouping", *(["intra-process"] if split else []), "realtime", "load", "runs"],
                 [[*key, ", ".join(v)] for key, v in each.items()],
             )
         )
     if not results["lockstep"]:
         return "\n".join(lines) + "\n"
     lines += ["", "Lock-step, the 10 s scenario:", ""]
-    heads = ["grouping", "whole run [s]", "x real time", "sample loop [s]", "x real time"]
+    heads = ["grouping", *(["intra-process"] if split else []), "whole run [s]", "x real time"]
+    heads += ["sample loop [s]", "x real time"]
     heads += ["CPU per sample, all processes [ms]", "x real time the CPUs allow"]
     cells = [
-        [r["grouping"], f"{r['wall_s']:.1f}", f"{r['x_real_time_run']:.2f}"]
+        [r["grouping"], *ipc(r), f"{r['wall_s']:.1f}", f"{r['x_real_time_run']:.2f}"]
         + [f"{r['loop_s']:.2f}", f"{r['x_real_time_loop']:.2f}"]
         + [f"{r.get('cpu_ms_per_sample', nan):.2f}", f"{r.get('x_real_time_cpu_bound', nan):.2f}"]
         for r in results["lockstep"]
@@ -294,6 +314,9 @@ def main(argv=None) -> int:
     parser.add_argument("--groupings", default="isolated,control,single")
     parser.add_argument("--realtime", default="off,on", help="of " + ", ".join(MODES))
     parser.add_argument("--load", default="idle,busy", help="of " + ", ".join(LOADS))
+    parser.add_argument(
+        "--ipc", default="on", help="on, off or on,off: the container's bus (intra-process)"
+    )
     parser.add_argument("--repeats", type=int, default=1)
     parser.add_argument("--no-lockstep", action="store_true")
     parser.add_argument("--out", type=Path, default=Path("results") / "timing")
@@ -305,35 +328,40 @@ def main(argv=None) -> int:
             parser.error(
                 f"--{name}: unknown {', '.join(sorted(unknown))}; known: {', '.join(known)}"
             )
+    ipcs = [v == "on" for v in args.ipc.split(",")]
+    if set(args.ipc.split(",")) - {"on", "off"}:
+        parser.error(f"--ipc: on, off or both, not {args.ipc}")
     rows, lock = [], []
     with tempfile.TemporaryDirectory() as tmp:
         for repeat in range(args.repeats):
             for load in args.load.split(","):
                 for rt in args.realtime.split(","):
                     for grouping in groupings:
-                        print(
-                            f"real time: {grouping}, realtime {rt}, {load} ({repeat + 1})",
-                            flush=True,
-                        )
-                        rows.append(
-                            realtime_run(
-                                grouping,
-                                rt,
-                                load,
-                                args.seconds,
-                                Path(tmp) / f"rt_{repeat}_{load}_{rt}_{grouping}",
+                        for ipc in ipcs:
+                            tag = f"{grouping}, realtime {rt}, {load}, ipc {'on' if ipc else 'off'}"
+                            print(f"real time: {tag} ({repeat + 1})", flush=True)
+                            rows.append(
+                                realtime_run(
+                                    grouping,
+                                    rt,
+                                    load,
+                                    args.seconds,
+                                    Path(tmp) / f"rt_{repeat}_{load}_{rt}_{grouping}_{ipc}",
+                                    ipc,
+                                )
                             )
-                        )
             if not args.no_lockstep:
                 for grouping in groupings:
-                    print(f"lock-step: {grouping} ({repeat + 1})", flush=True)
-                    lock.append(lockstep_run(grouping, Path(tmp) / f"ls_{repeat}_{grouping}"))
+                    for ipc in ipcs:
+                        print(f"lock-step: {grouping}, ipc {ipc} ({repeat + 1})", flush=True)
+                        folder = Path(tmp) / f"ls_{repeat}_{grouping}_{ipc}"
+                        lock.append(lockstep_run(grouping, folder, ipc))
     results = {
         "seconds": args.seconds,
         "repeats": args.repeats,
         "when": time.strftime("%Y-%m-%d"),
-        "realtime": _median_rows(rows, ("grouping", "realtime", "load")),
-        "lockstep": _median_rows(lock, ("grouping",)) if lock else [],
+        "realtime": _median_rows(rows, ("grouping", "realtime", "load", "ipc")),
+        "lockstep": _median_rows(lock, ("grouping", "ipc")) if lock else [],
         "runs": rows + lock,
     }
     args.out.mkdir(parents=True, exist_ok=True)

@@ -21,6 +21,7 @@
       background: false  # Run the node's process under SCHED_BATCH at nice 10 (no privilege needed), for a process off the sample's path: its wake-ups then do not preempt the plant or the control chain. config/modes/background.yaml sets it for the recorder and the lifecycle manager; a process hosting a node without it, or with a realtime.priority, is left on its scheduler (README, Timing)
     dds:
       shared_memory: "off"  # Fast DDS's shared-memory transport for the node's process: off (UDPv4 only, the default), on, or auto: off with a realtime.priority set, on otherwise. Beside busy processes a process joining over shared memory can stall the graph about 330 ms (README, Timing). An environment that already chooses Fast DDS's transports is left as it is
+    use_intra_process_comms: true  # In a container (throttle_container): take the topics another of its nodes publishes straight from that node, not through DDS (rclcpp's option of that name; a node of the sample's path only). DDS still carries every topic to the other processes
     maps_file: ""  # Engine map YAML of the controller's model, absolute or relative to the config folder; empty: engine_maps/v6_3800.yaml
     stepper:
       step_deg: 0.9  # Stepper step [deg] (paper: 0.9)

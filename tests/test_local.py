@@ -41,7 +41,9 @@ def test_a_message_is_delivered_after_the_callback_that_published_it():
     """A callback that publishes goes on to its end before any node takes the message, and the
     messages of one callback arrive first in, first out, also those published while they are
     delivered: so no node is entered again in the middle of its own sample."""
-    bus = LocalBus({"a", "b"})
+    bus = LocalBus({"a", "b"}, ["sensor_filters", "speed_surface"])
+    assert bus.takes("a", "speed_surface") and not bus.takes("a", "recorder")
+    assert not bus.takes("c", "speed_surface")
     seen = []
 
     def node_b(data):
@@ -102,3 +104,19 @@ def test_a_failing_subscriber_leaves_the_bus_usable():
         bus.post("a", b"boom")
     bus.post("a", b"ok")
     assert got == [b"ok"]
+
+
+def test_a_node_with_intra_process_comms_off_keeps_dds(tmp_path):
+    """``use_intra_process_comms`` false (rclcpp's option): that node is left out of the bus,
+    so the topics only it publishes or only it takes go back to DDS; the rest stay carried."""
+    from throttle_nodes.process import intra_process_names
+
+    files = tmp_path / "p.yaml"
+    files.write_text("/**/speed_surface:\n  ros__parameters:\n    use_intra_process_comms: false\n")
+    chain = ["sensor_filters", "speed_reference", "speed_surface", "manifold_surface", "adaptation"]
+    classes = [type(n, (), {"NODE": n}) for n in chain]
+    on = intra_process_names(classes, [str(files)])
+    assert on == [n for n in chain if n != "speed_surface"]
+    # speed_reference had one taker (speed_surface), speed_surface/state one maker (itself)
+    assert set(local_topics(on)) == CHAIN - {"speed_reference", "speed_surface/state"}
+    assert intra_process_names(classes, []) == chain  # the default: on

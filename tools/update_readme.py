@@ -18,6 +18,7 @@ on stderr.  No number in those blocks is typed by hand.
 | timing-idle | ``make timing-idle`` (``results/timing_idle/timing.md``) |
 | timing-long | ``make timing-long`` (``results/timing_10min/timing.md``) |
 | timing-background | ``make timing-background`` (``results/timing_background/timing.md``) |
+| timing-ipc | ``make timing-ipc`` (``results/timing_ipc/timing.md``) |
 | join-stall | ``make join-stall`` (``results/join_stall/join_stall.md``) |
 | join-stall-off | ``make join-stall`` (``results/join_stall_off/join_stall.md``) |
 | benchmarks | ``make benchmark`` (``results/benchmarks/benchmarks.md``) |
@@ -61,6 +62,7 @@ SOURCES = {
     "timing-idle": (RESULTS / "timing_idle" / "timing.md", str.strip),
     "timing-long": (RESULTS / "timing_10min" / "timing.md", str.strip),
     "timing-background": (RESULTS / "timing_background" / "timing.md", str.strip),
+    "timing-ipc": (RESULTS / "timing_ipc" / "timing.md", str.strip),
     "join-stall": (RESULTS / "join_stall" / "join_stall.md", str.strip),
     "join-stall-off": (RESULTS / "join_stall_off" / "join_stall.md", str.strip),
     "benchmarks": (RESULTS / "benchmarks" / "benchmarks.md", _benchmarks),

@@ -217,7 +217,15 @@ RT_BACKGROUND = Param(
 
 STEPPER = (STEP_DEG, RATE_DEG, MIN_DEG, MAX_DEG, SAFE_DEG)
 REALTIME = (RT_PRIORITY, RT_CPUS, RT_LOCK, RT_SHM, RT_BACKGROUND)
-TIMING = (SAMPLE_PERIOD, WATCHDOG, RECOVER, FUTURE) + REALTIME
+INTRA_PROCESS = Param(
+    "use_intra_process_comms",
+    True,
+    "In a container (throttle_container): take the topics another of its nodes publishes "
+    "straight from that node, not through DDS (rclcpp's option of that name; a node of the "
+    "sample's path only). DDS still carries every topic to the other processes",
+    read_only=True,
+)
+TIMING = (SAMPLE_PERIOD, WATCHDOG, RECOVER, FUTURE) + REALTIME + (INTRA_PROCESS,)
 
 
 def _stepper_rules():

@@ -437,7 +437,7 @@ class NodeBase:
             self._publishers_by_topic[topic] = self.create_publisher(
                 self._codecs[topic].msg_class, topic, itf.writer_qos(topic)
             )
-            if local.BUS.takes(topic, self.spec.role):
+            if local.BUS.takes(topic, self.NODE):
                 self._local_outputs[topic] = resolved = self.resolve_topic_name(topic)
                 local.BUS.advertise(resolved)
 
@@ -461,7 +461,7 @@ class NodeBase:
         decoder = itf.codec(topic)
         cls = decoder.msg_class
         bus = local.BUS
-        is_local = bus.takes(topic, self.spec.role)
+        is_local = bus.takes(topic, self.NODE)
 
         def on_bytes(data):
             if len(data) > itf.MAX_BYTES:

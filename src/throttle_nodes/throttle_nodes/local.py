@@ -60,17 +60,18 @@ class LocalBus:
     """The container's deliveries: subscribers by resolved topic name, and a queue drained when
     the outermost callback of the process returns."""
 
-    def __init__(self, topics=()):
+    def __init__(self, topics=(), members=()):
         self.topics = frozenset(topics)
+        self.members = frozenset(n for n in members if NODES[n].role in ROLES)
         self.subscribers: dict = {}  # resolved name -> [on_bytes]
         self.publishers: set = set()  # resolved names a node of the bus publishes
         self.delivered = 0
         self._queue: deque = deque()
         self._depth = 0
 
-    def takes(self, topic: str, role: str) -> bool:
-        """Whether a node of ``role`` uses the bus for ``topic``."""
-        return topic in self.topics and role in ROLES
+    def takes(self, topic: str, node: str) -> bool:
+        """Whether the node named ``node`` uses the bus for ``topic``."""
+        return topic in self.topics and node in self.members
 
     def subscribe(self, resolved: str, on_bytes):
         """``on_bytes(data)`` for each message published on ``resolved`` in the process."""
@@ -118,7 +119,8 @@ BUS = LocalBus()
 
 
 def install(names) -> LocalBus:
-    """Give the process a bus for the local topics of ``names`` (before the nodes exist)."""
+    """Give the process a bus for the local topics of ``names`` (before the nodes exist): the
+    nodes of the process with ``use_intra_process_comms``."""
     global BUS
-    BUS = LocalBus(local_topics(names))
+    BUS = LocalBus(local_topics(names), names)
     return BUS

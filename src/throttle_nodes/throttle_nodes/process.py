@@ -39,7 +39,7 @@ from throttle_core.config import node_values, read_param_files
 from throttle_core.maps import MapError
 from throttle_core.parameters import ParameterError
 from throttle_core.registry import NODES
-from throttle_core.schemas import REALTIME, RT_BACKGROUND
+from throttle_core.schemas import INTRA_PROCESS, REALTIME, RT_BACKGROUND
 
 from . import local, realtime
 from .base import ConfigurationError, param_files_in
@@ -96,6 +96,20 @@ def die_with_parent():
     throttle, is what this prevents.
     """
     realtime.libc().prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
+
+
+def intra_process_names(classes, files) -> list[str]:
+    """The nodes of the process whose ``use_intra_process_comms`` is true in the files (the
+    schema's default: true); invalid files are left to the nodes' own start-up check."""
+    try:
+        raw = read_param_files(*files)
+        return [
+            cls.NODE
+            for cls in classes
+            if node_values(raw, cls.NODE).get(INTRA_PROCESS.name, INTRA_PROCESS.default) is True
+        ]
+    except (ParameterError, OSError):
+        return [cls.NODE for cls in classes]
 
 
 def realtime_settings(classes, files) -> tuple:
@@ -214,7 +228,7 @@ def run(classes, args=None) -> int:
     nodes = []
     code = 0
     executor = None
-    bus = local.install([cls.NODE for cls in classes])
+    bus = local.install(intra_process_names(classes, files))
     try:
         executor = _executor()
         for cls in classes:
