@@ -113,11 +113,16 @@ LOADS = {"idle": (0, False), "busy": (2, False), "poll": (len(os.sched_getaffini
 MODES = {"off": "off", "on": "on", "background": "off, background"}
 
 
-def _without_ipc(ipc: bool) -> dict:
-    """Parameters that take the container's nodes off its bus (``use_intra_process_comms``)."""
+def without_ipc(ipc: bool) -> dict:
+    """Parameters that take the container's nodes off its bus: ``use_intra_process_comms``
+    false for every node that declares it (the recorder and the manager do not)."""
     if ipc:
         return {}
-    return {name: {INTRA_PROCESS.name: False} for name in registry.node_names()}
+    return {
+        name: {INTRA_PROCESS.name: False}
+        for name, spec in registry.NODES.items()
+        if INTRA_PROCESS in spec.schema.params
+    }
 
 
 def realtime_run(grouping, mode, load, seconds, folder, ipc=True) -> dict:
@@ -128,7 +133,7 @@ def realtime_run(grouping, mode, load, seconds, folder, ipc=True) -> dict:
         grouping=grouping,
         realtime=mode == "on",
         out=folder,
-        extra_params={"engine_plant": {"duration_s": float(seconds)}, **_without_ipc(ipc)},
+        extra_params={"engine_plant": {"duration_s": float(seconds)}, **without_ipc(ipc)},
         extra_files=[config_dir() / "modes" / "background.yaml"] if mode == "background" else (),
     )
     with Load(*LOADS[load]):
@@ -183,7 +188,7 @@ def _realtime_report(data) -> dict:
 
 def lockstep_run(grouping, folder, ipc=True) -> dict:
     """One lock-step run of the scenario's 10 s (``ipc``: the container's bus); its speed."""
-    runner = GraphRunner(SCENARIO, grouping=grouping, out=folder, extra_params=_without_ipc(ipc))
+    runner = GraphRunner(SCENARIO, grouping=grouping, out=folder, extra_params=without_ipc(ipc))
     result = runner.run(timeout_s=600)
     return {
         "grouping": grouping,

@@ -177,6 +177,23 @@ def test_the_cpu_bound_of_a_lock_step_loop():
     assert all(v != v for v in empty.values())  # NaN
 
 
+def test_the_runs_without_the_bus_set_only_parameters_the_nodes_declare():
+    """``--ipc off``: ``use_intra_process_comms`` false for every node of the chain (each of
+    them then keeps DDS), and only for nodes whose schema declares it: a parameter the recorder
+    does not know stops it at start with no bag (an unknown key is a configuration error)."""
+    from throttle_core import registry
+    from throttle_nodes.local import ROLES
+
+    timing = _graph_timing()
+    assert timing.without_ipc(True) == {}
+    off = timing.without_ipc(False)
+    chain = {n for n, spec in registry.NODES.items() if spec.role in ROLES}
+    assert chain <= set(off) and not {"recorder", "lifecycle_manager"} & set(off)
+    for name, values in off.items():
+        declared = {p.name for p in registry.NODES[name].schema.params}
+        assert set(values) <= declared, name
+
+
 def _graph_timing():
     import importlib.util
 
