@@ -125,6 +125,31 @@ def test_late_commands_are_placed_by_their_stamps():
     assert late_before(many, int((t0 + 0.5) * s)) == 0
 
 
+def test_a_late_command_long_after_the_attack_left_is_the_hosts():
+    """The huge-parameter case of a campaign: the request answered 0.2 s after the attack began,
+    one command late 3.42 s after it (the plant's list).  Commands late more than AFTERMATH_S
+    (0.5 s) after the attacker left are not charged to it: the timing tables show a few late a
+    minute with no attack at all, about 1 in 3 of a 4 s window's chances.  One late inside the
+    window is charged; the list's stamps decide, and without a list nothing is excused."""
+    from throttle_bringup.attacks import AFTERMATH_S, late_after
+
+    assert AFTERMATH_S == 0.5
+    t0, s = 1797846100.0, 1_000_000_000
+    start, end = t0 + 1.0, t0 + 1.2
+    until = int((end + AFTERMATH_S) * s)
+    status = (
+        t0 + 5.0,
+        "/throttle/engine_plant",
+        0,
+        "running",
+        {"late": "2", "late_stamps": f"{start + 0.3:.6f} {start + 3.42:.6f}"},
+    )
+    assert late_after([status], until) == 1  # +3.42 s: the host's
+    assert late_after([status], int((start + 3.5) * s)) == 0
+    bare = (t0 + 5.0, "/throttle/engine_plant", 0, "running", {"late": "2"})
+    assert late_after([bare], until) == 0  # no list: all charged (the strict side)
+
+
 def test_loop_stats_keep_the_stamps_of_late_samples_only():
     """Three answers at 83.3 Hz (period 12 ms): 5 ms and 11.9 ms are on time, 12.1 ms late;
     only the late one's stamp is kept, and the list holds the last LATE_LISTED."""

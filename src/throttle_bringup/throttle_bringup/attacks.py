@@ -483,13 +483,32 @@ def late_before(statuses, before_ns: int, node: str = "engine_plant") -> int:
     return before
 
 
+#: How long after an attack has left its aftermath is charged to it [s]: a refused request
+#: freed, a storm's queue drained, the recorder's backlog written (each well under this).  A
+#: command late after that is the host's, as late commands come in a run with no attack at all
+#: (the README's timing tables: a few a minute on the idle machine), and is not counted.
+AFTERMATH_S = 0.5
+
+
+def late_after(statuses, after_ns: int, node: str = "engine_plant") -> int:
+    """How many of the plant's late commands answered samples stamped after ``after_ns`` (the
+    last :func:`late_listed` holds them all: it keeps the newest); 0 without the list."""
+    _total, listed = late_listed(statuses, node)
+    return sum(t > after_ns * 1e-9 for t in listed or ())
+
+
 def late_note(ev) -> str:
-    """How many commands came later than a period from the attack on, and before it."""
+    """How many commands came later than a period while the attack was on, and outside it."""
     note = f"{ev['late']} late commands"
     if ev.get("late_after_s"):
         note += " (" + ", ".join(f"{t:+.2f} s" for t in ev["late_after_s"][:4]) + " from it)"
     if ev.get("late_before"):
         note += f" (and {ev['late_before']} before the attack: not counted)"
+    if ev.get("late_later"):
+        note += (
+            f" (and {ev['late_later']} more than {AFTERMATH_S:g} s after it left: "
+            "the host's, not counted)"
+        )
     return note
 
 
@@ -901,6 +920,8 @@ def evidence(result, att, case, scenario, times) -> dict:
     attack_from = times["start"] - 2 * PERIOD_NS
     armed, why = armed_before(data, attack_from)
     before = late_before(statuses, attack_from)
+    until = times["end"] + int(AFTERMATH_S * 1e9) if "end" in times else None
+    later = late_after(statuses, until) if until is not None else 0
     limp = run.signal("engine/ground_truth", "limp_home")
     recovered_s = None
     if case.recovers is not None and "end" in times:
@@ -931,13 +952,14 @@ def evidence(result, att, case, scenario, times) -> dict:
         "limp_home": bool(np.nansum(limp[stamps >= attack_from]) > 0),
         "opened_deg": float(math.degrees(np.nanmax(opened))) if opened.size else 0.0,
         "excess_s": longest_run(excess) * SAMPLE_PERIOD_S,
-        "late": int(diag.get("engine_plant", {}).get("late", 0)) - before,
+        "late": int(diag.get("engine_plant", {}).get("late", 0)) - before - later,
         "late_before": before,
-        # where the late samples after the attack's start fall, from it [s]
+        "late_later": later,
+        # where the late samples charged to the attack fall, from its start [s]
         "late_after_s": [
             t - times["start"] * 1e-9
             for t in (late_listed(statuses)[1] or [])
-            if t >= attack_from * 1e-9
+            if t >= attack_from * 1e-9 and (until is None or t <= until * 1e-9)
         ],
         "max_speed_rpm": float(rad_s_to_rpm(np.nanmax(run.speed))),
         "recovered_s": recovered_s,
