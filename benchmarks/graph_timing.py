@@ -59,6 +59,7 @@ from throttle_core import registry
 from throttle_core.config import config_dir
 from throttle_core.report import markdown_table, table
 from throttle_core.schemas import INTRA_PROCESS
+from throttle_nodes.local import ROLES
 
 SCENARIO = "fig11_experiment_3hz"
 H = 0.012
@@ -115,14 +116,24 @@ MODES = {"off": "off", "on": "on", "background": "off, background"}
 
 def without_ipc(ipc: bool) -> dict:
     """Parameters that take the container's nodes off its bus: ``use_intra_process_comms``
-    false for every node that declares it (the recorder and the manager do not)."""
+    false for every node of the chain (the nodes the bus serves, ``local.ROLES``; the plant
+    is never on it, the recorder and the manager do not declare the parameter)."""
     if ipc:
         return {}
     return {
         name: {INTRA_PROCESS.name: False}
         for name, spec in registry.NODES.items()
-        if INTRA_PROCESS in spec.schema.params
+        if spec.role in ROLES
     }
+
+
+def _merged(*overrides) -> dict:
+    """Per-node parameter overrides, later ones added to earlier ones node by node."""
+    out: dict = {}
+    for each in overrides:
+        for node, values in each.items():
+            out.setdefault(node, {}).update(values)
+    return out
 
 
 def realtime_run(grouping, mode, load, seconds, folder, ipc=True) -> dict:
@@ -133,7 +144,7 @@ def realtime_run(grouping, mode, load, seconds, folder, ipc=True) -> dict:
         grouping=grouping,
         realtime=mode == "on",
         out=folder,
-        extra_params={"engine_plant": {"duration_s": float(seconds)}, **without_ipc(ipc)},
+        extra_params=_merged({"engine_plant": {"duration_s": float(seconds)}}, without_ipc(ipc)),
         extra_files=[config_dir() / "modes" / "background.yaml"] if mode == "background" else (),
     )
     with Load(*LOADS[load]):

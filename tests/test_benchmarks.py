@@ -188,10 +188,15 @@ def test_the_runs_without_the_bus_set_only_parameters_the_nodes_declare():
     assert timing.without_ipc(True) == {}
     off = timing.without_ipc(False)
     chain = {n for n, spec in registry.NODES.items() if spec.role in ROLES}
-    assert chain <= set(off) and not {"recorder", "lifecycle_manager"} & set(off)
+    assert set(off) == chain and not {"recorder", "lifecycle_manager", "engine_plant"} & chain
     for name, values in off.items():
         declared = {p.name for p in registry.NODES[name].schema.params}
         assert set(values) <= declared, name
+    # merged with the run's own overrides node by node: the plant keeps its run length (a
+    # plain dict merge of an entry for the plant lost it, and the runs without the bus were
+    # 10 s, not 20)
+    merged = timing._merged({"engine_plant": {"duration_s": 20.0}}, {"engine_plant": {"x": 1}})
+    assert merged == {"engine_plant": {"duration_s": 20.0, "x": 1}}
 
 
 def _graph_timing():
