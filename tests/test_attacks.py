@@ -14,7 +14,7 @@ def test_fast_attacks_pass(tmp_path):
     """A second commander trips the actuator; an unknown sensor publisher stamped +1 h is refused,
     goes safe, and the filters process genuine samples within 1 s of it leaving; a flood of
     future-stamped messages on a topic between the control container's nodes is never taken
-    (the container's bus), its publisher is reported and the actuator goes safe; hostile
+    (the container's bus); hostile
     parameter requests are answered with failures and at most 2 of 417 commands are late (the
     suite runs beside other work; the campaign asks for none); a node started by hand with a
     misspelt key exits 2 naming it."""
@@ -165,3 +165,30 @@ def test_loop_stats_keep_the_stamps_of_late_samples_only():
         stats.done(0.0, 0.02, stamp_ns=2_000_000_000 + k)
     assert stats.values()["late"] == 1 + LoopStats.LATE_LISTED + 5
     assert len(stats.values()["late_stamps"].split()) == LoopStats.LATE_LISTED
+
+
+def test_a_burst_on_a_bus_topic_is_judged_by_what_the_guard_saw():
+    """``future_flood``'s check.  Nothing of the burst may be taken (a refusal counted at the
+    manifold surface means a DDS reader took it: the bus was not in use).  A second publisher
+    the guard saw must have sent the actuator safe; one it never saw (a burst between two of
+    its looks, 0.1 s apart) must have left it tracking."""
+    from throttle_bringup.attacks import check_untaken
+
+    check = check_untaken("manifold_surface", "sensor_filters/state")
+    seen = {"manifold_surface": ["more than one publisher on sensor_filters/state"]}
+
+    def ev(history, tripped, refused=0):
+        diag = {"manifold_surface": {"refused.sensor_filters/state: stamp future": str(refused)}}
+        return {
+            "diag": diag,
+            "history": history,
+            "tripped": tripped,
+            "limp_home": False,
+            "trip_reason": "tripped: 2 publishers",
+        }
+
+    assert check(ev(seen, tripped=True))[0]
+    assert not check(ev(seen, tripped=False))[0]  # seen, yet still tracking: fails
+    assert check(ev({}, tripped=False))[0]
+    assert not check(ev({}, tripped=True))[0]  # unseen and untaken: no reason to trip
+    assert not check(ev(seen, tripped=True, refused=3))[0]  # taken over DDS: fails

@@ -614,20 +614,25 @@ def check_estimates(ev):
     )
 
 
-def check_untaken_and_trip(node, topic):
+def check_untaken(node, topic):
     """A second publisher on a topic between the container's nodes: none of its messages taken
-    at ``node`` (it hears ``topic`` on the container's bus), reported, and the actuator went
-    safe (a sample input with two publishers counts as NaN)."""
+    at ``node`` (it hears ``topic`` on the container's bus).  The publisher guard looks at the
+    graph's count ten times a second: a publisher it saw is reported and the actuator goes safe
+    (a sample input with two publishers counts as NaN); a burst that came and went between two
+    looks was never seen, and since none of it was taken the graph tracks on (no trip)."""
 
     def check(ev):
         taken = _refused(ev["diag"], node, topic)
         seen = _said(ev, node, "more than one publisher")
-        ok, note = check_trip(ev)
-        return ok and seen and taken == 0, (
-            f"{node} took none of them ({taken} refused), reported the second publisher"
-            + ("" if seen else " NOT")
-            + f"; {note}"
-        )
+        went_safe, trip_note = check_trip(ev)
+        if seen:
+            ok, note = went_safe, f"the second publisher reported; {trip_note}"
+        else:
+            ok = not went_safe
+            note = "the burst came and went between the guard's looks" + (
+                f", yet {trip_note}" if went_safe else ", tracked throughout"
+            )
+        return ok and taken == 0, f"{node} took none of them ({taken} refused); {note}"
 
     return check
 
@@ -782,11 +787,11 @@ CASES = [
     ),
     Case(
         "future_flood",
-        "1000 future-stamped sensor_filters/state: none taken (the chain hears that topic on its "
-        "container's bus); the second publisher trips the actuator, which then computes on "
-        "genuine samples again",
+        "1000 future-stamped sensor_filters/state in a burst: none taken (the chain hears that "
+        "topic on its container's bus); a second publisher the guard sees trips the actuator, "
+        "which then computes on genuine samples again; one it does not see changes nothing",
         act_future_flood,
-        check_untaken_and_trip("manifold_surface", "sensor_filters/state"),
+        check_untaken("manifold_surface", "sensor_filters/state"),
         trips=True,
         recovers=("manifold_surface/state", "s2_kg"),
         fast=True,
