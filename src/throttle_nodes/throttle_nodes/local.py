@@ -9,9 +9,11 @@ topic: :func:`local_topics`) reaches that subscriber straight from the publisher
 DDS still carries it to every other process (the recorder, a tool).  The subscriber runs
 the same checks on those bytes as on a message from DDS (size, codec, stamp gate).
 
-Ordering: a message is delivered after the callback that published it has returned, never
-inside it, so no node is entered again in the middle of its own sample; the messages of one
-callback go out first in, first out (:meth:`LocalBus.leave`).  A subscriber of a local topic
+Ordering: a message published from a subscription callback (every sample's output) is
+delivered after that callback has returned, never inside it, so no node is entered again in
+the middle of its own sample; the messages of one callback go out first in, first out
+(:meth:`LocalBus.leave`).  One published from a timer (the actuator's safe command on a stale
+input) is delivered before its publish returns: the bus does not see timers begin and end.  A subscriber of a local topic
 has no DDS reader for it, so no other process's message on that topic is ever taken: a
 second publisher there is seen in the graph's publisher count (the node's publisher guard,
 ten times a second) and its messages are never used.
@@ -87,7 +89,7 @@ class LocalBus:
 
     def post(self, resolved: str, data: bytes):
         """Queue ``data`` for the subscribers of ``resolved``; delivered when the present
-        callback returns (at once when no callback runs, as from a node's start-up)."""
+        subscription callback returns, at once outside one (a timer's publication)."""
         for on_bytes in self.subscribers.get(resolved, ()):
             self._queue.append((on_bytes, data))
         if self._depth == 0:
