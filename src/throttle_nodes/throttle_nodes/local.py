@@ -13,10 +13,11 @@ Ordering: a message published from a subscription callback (every sample's outpu
 delivered after that callback has returned, never inside it, so no node is entered again in
 the middle of its own sample; the messages of one callback go out first in, first out
 (:meth:`LocalBus.leave`).  One published from a timer (the actuator's safe command on a stale
-input) is delivered before its publish returns: the bus does not see timers begin and end.  A subscriber of a local topic
-has no DDS reader for it, so no other process's message on that topic is ever taken: a
-second publisher there is seen in the graph's publisher count (the node's publisher guard,
-ten times a second) and its messages are never used.
+input) is delivered before its publish returns: the bus does not see timers begin and end.
+
+A subscriber of a local topic has no DDS reader for it, so no other process's message on
+that topic is ever taken: a second publisher there is seen in the graph's publisher count
+(the node's publisher guard, ten times a second) and its messages are never used.
 
 Only the control chain's roles take part (:data:`ROLES`): a plant in the container (the
 single grouping) keeps DDS, so its timer and its command callback never run a sample of the
