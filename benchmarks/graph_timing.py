@@ -209,7 +209,7 @@ def lockstep_run(grouping, folder, ipc=True) -> dict:
         "wall_s": result.wall_s,
         "loop_s": result.loop_s,
         "x_real_time_run": 10.0 / result.wall_s,
-        "x_real_time_loop": 10.0 / result.loop_s if result.loop_s else float("nan"),
+        "x_real_time_loop": 10.0 / result.loop_s if result.loop_s else nan,
         "loop_cpu_s": result.loop_cpu_s,
         **cpu_bound(result.loop_cpu_s, result.samples, len(os.sched_getaffinity(0)), 10.0),
     }
@@ -268,7 +268,8 @@ def markdown(results) -> str:
     def ipc(r) -> list:
         return [r.get("ipc", "on")] if split else []
 
-    heads = ["grouping", *(["intra-process"] if split else []), "realtime", "load", "rate [Hz]"]
+    ipc_head = ["intra-process"] if split else []
+    heads = ["grouping", *ipc_head, "realtime", "load", "rate [Hz]"]
     heads += ["jitter [ms]", "longest gap [ms]"]
     heads += ["latency median / p99 / max [ms]", "late (> 12 ms, or never)", "false trips"]
     heads += ["holds (plate safe) [ms]", "driver closed the plate (periods)"]
@@ -304,14 +305,14 @@ def markdown(results) -> str:
             )
         lines.append(
             markdown_table(
-                ["grouping", *(["intra-process"] if split else []), "realtime", "load", "runs"],
+                ["grouping", *ipc_head, "realtime", "load", "runs"],
                 [[*key, ", ".join(v)] for key, v in each.items()],
             )
         )
     if not results["lockstep"]:
         return "\n".join(lines) + "\n"
     lines += ["", "Lock-step, the 10 s scenario:", ""]
-    heads = ["grouping", *(["intra-process"] if split else []), "whole run [s]", "x real time"]
+    heads = ["grouping", *ipc_head, "whole run [s]", "x real time"]
     heads += ["sample loop [s]", "x real time"]
     heads += ["CPU per sample, all processes [ms]", "x real time the CPUs allow"]
     cells = [

@@ -137,11 +137,10 @@ class Attacker:
             # not the control container's nodes that hear it on their bus), then a moment more:
             # each reader matches this writer on its own, and drops what it is sent before it
             # has (a lone future-stamped sample went unseen so)
-            # the campaign's runs take the runner's default grouping
-            groups = (
-                registry.process_groups(registry.DEFAULT_GROUPING, self.names) if self.names else []
-            )
-            need = len(local.dds_subscribers(topic, groups)) if self.names else 1
+            need = 1
+            if self.names:  # the campaign's runs take the runner's default grouping
+                groups = registry.process_groups(registry.DEFAULT_GROUPING, self.names)
+                need = len(local.dds_subscribers(topic, groups))
             _wait_for(lambda: pub.get_subscription_count() >= need, 10.0)
             if settle:
                 time.sleep(READER_SETTLE_S)

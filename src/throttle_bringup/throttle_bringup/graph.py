@@ -35,7 +35,7 @@ REALTIME_PRIORITY = 50
 #: memory locked, is still being torn down on the same CPU: 52 ms to limp-home at one level).
 DRIVER_PRIORITY = 60
 #: Node roles that run at the real-time priority.
-REALTIME_ROLES = ("plant", "sensing", "reference", "controller")
+REALTIME_ROLES = registry.PATH_ROLES
 
 
 @dataclass(frozen=True)

@@ -499,13 +499,17 @@ OPTIONAL_ROLES = ("plant", "reference", "recorder")
 #: How the nodes are grouped into processes.  ``isolated``: one process per node;
 #: ``control``: the control chain (filters, reference, controller) in one process, the plant,
 #: the recorder and the lifecycle manager apart; ``single``: the plant joins the control chain.
+#: The control chain's roles: the nodes between the engine's samples and its throttle command.
+CHAIN_ROLES = ("sensing", "reference", "controller")
+#: The roles of the sample's path: the plant (standing for the engine interface) and the chain.
+PATH_ROLES = ("plant", *CHAIN_ROLES)
 #: The grouping of a run that names none: the control chain composed, the plant and the
 #: recorder apart (the runner, the launch file, the campaigns).
 DEFAULT_GROUPING = "control"
 GROUPINGS = {
     "isolated": {},
-    "control": {"control": ("sensing", "reference", "controller")},
-    "single": {"graph": ("plant", "sensing", "reference", "controller")},
+    "control": {"control": CHAIN_ROLES},
+    "single": {"graph": PATH_ROLES},
 }
 
 

@@ -110,7 +110,7 @@ def simulate(
     h = scenario.sample_period
     h_ns = int(round(h * 1e9))
     steps = samples_in(scenario.duration if duration is None else duration, h)
-    names = registry.node_names(controller, roles=("plant", "sensing", "reference", "controller"))
+    names = registry.node_names(controller, roles=registry.PATH_ROLES)
     order = registry.run_order(names)
     maps = load_maps(p["engine_plant"])
     plant = EnginePlantCore(p["engine_plant"], n, maps, truth=truth, seeds=seeds)

@@ -350,27 +350,22 @@ class TestStandEngine:
         temp = 305.0
         need = load_torque + self.spec.dyno_viscous * speed
         for _ in range(30):
-            lo, hi = 1000.0, self.spec.p_ambient * 0.999
-            for _ in range(60):
-                mid = 0.5 * (lo + hi)
-                if self.mean_torque(speed, mid, temp) < need:
-                    lo = mid
-                else:
-                    hi = mid
-            pressure = 0.5 * (lo + hi)
+            pressure = _bisect(
+                lambda p: self.mean_torque(speed, p, temp),
+                1000.0,
+                self.spec.p_ambient * 0.999,
+                need,
+                iterations=60,
+            )
             flow = self.cylinder_flow(speed, pressure, temp)
             new = self.manifold_temperature(flow)
             if abs(new - temp) < 1e-9:
                 break
             temp = new
-        lo, hi = self.plate_range
-        for _ in range(60):
-            mid = 0.5 * (lo + hi)
-            if self.throttle_flow(mid, pressure) < flow:
-                lo = mid
-            else:
-                hi = mid
-        return pressure, temp, 0.5 * (lo + hi)
+        plate = _bisect(
+            lambda a: self.throttle_flow(a, pressure), *self.plate_range, flow, iterations=60
+        )
+        return pressure, temp, plate
 
     def full_load_torque(self, speed):
         """Net torque [N m] at ``speed`` [rad/s] with the plate at its widest, in steady state.
@@ -382,14 +377,14 @@ class TestStandEngine:
         plate = self.plate_range[1]
         temp = 305.0
         for _ in range(30):
-            lo, hi = 1000.0, self.spec.p_ambient
-            for _ in range(60):
-                mid = 0.5 * (lo + hi)
-                if self.throttle_flow(plate, mid) > self.cylinder_flow(speed, mid, temp):
-                    lo = mid
-                else:
-                    hi = mid
-            pressure = 0.5 * (lo + hi)
+            # the cylinders' flow less the throttle's rises with the pressure: zero where they meet
+            pressure = _bisect(
+                lambda p: self.cylinder_flow(speed, p, temp) - self.throttle_flow(plate, p),
+                1000.0,
+                self.spec.p_ambient,
+                0.0,
+                iterations=60,
+            )
             new = self.manifold_temperature(self.cylinder_flow(speed, pressure, temp))
             if abs(new - temp) < 1e-9:
                 break

@@ -31,14 +31,19 @@ from collections import deque
 from throttle_core import registry
 from throttle_core.registry import NODES
 
-#: Roles whose nodes deliver to each other in one process.
-ROLES = ("sensing", "reference", "controller")
+#: Roles whose nodes deliver to each other in one process: the control chain's.
+ROLES = registry.CHAIN_ROLES
+
+
+def chain_members(names) -> list[str]:
+    """The nodes of ``names`` that the bus serves (:data:`ROLES`)."""
+    return [n for n in names if NODES[n].role in ROLES]
 
 
 def local_topics(names) -> frozenset:
     """Topics that one of ``names`` (nodes of one process, :data:`ROLES` only) publishes and
     another subscribes to."""
-    chain = [NODES[n] for n in names if NODES[n].role in ROLES]
+    chain = [NODES[n] for n in chain_members(names)]
     published = {t for spec in chain for t in spec.outputs}
     wanted = {i.topic for spec in chain for i in spec.inputs if i.kind != "pacing"}
     return frozenset(published & wanted) if len(chain) > 1 else frozenset()
@@ -50,11 +55,7 @@ def dds_subscribers(topic: str, groups) -> list[str]:
     their container's bus; what a publisher from outside the graph can reach."""
     names = [n for _, members in groups for n in members]
     on_bus = {
-        n
-        for _, members in groups
-        if topic in local_topics(members)
-        for n in members
-        if NODES[n].role in ROLES
+        n for _, members in groups if topic in local_topics(members) for n in chain_members(members)
     }
     return [n for n in registry.subscribers(topic, names) if n not in on_bus]
 
@@ -65,7 +66,7 @@ class LocalBus:
 
     def __init__(self, topics=(), members=()):
         self.topics = frozenset(topics)
-        self.members = frozenset(n for n in members if NODES[n].role in ROLES)
+        self.members = frozenset(chain_members(members))
         self.subscribers: dict = {}  # resolved name -> [on_bytes]
         self.publishers: set = set()  # resolved names a node of the bus publishes
         self.delivered = 0
@@ -97,7 +98,7 @@ class LocalBus:
             self._drain()
 
     def enter(self):
-        """A callback of the process starts (a DDS message, a timer)."""
+        """A subscription callback of the process starts (a message from DDS)."""
         self._depth += 1
 
     def leave(self):

@@ -98,34 +98,30 @@ def die_with_parent():
     realtime.libc().prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
 
 
-def intra_process_names(classes, files) -> list[str]:
-    """The nodes of the process whose ``use_intra_process_comms`` is true in the files (the
-    schema's default: true); invalid files are left to the nodes' own start-up check."""
+def _settings(classes, files, params) -> list[dict]:
+    """Each node's values of ``params`` from the files (the schema's defaults where a file says
+    nothing), read before rclpy starts (a node's parameters exist only once it does); invalid
+    files give the defaults and are left to the nodes' own start-up check."""
+    defaults = {p.name: p.default for p in params}
     try:
         raw = read_param_files(*files)
-        return [
-            cls.NODE
-            for cls in classes
-            if node_values(raw, cls.NODE).get(INTRA_PROCESS.name, INTRA_PROCESS.default) is True
-        ]
+        return [{**defaults, **node_values(raw, cls.NODE)} for cls in classes]
     except (ParameterError, OSError):
-        return [cls.NODE for cls in classes]
+        return [dict(defaults) for _ in classes]
+
+
+def intra_process_names(classes, files) -> list[str]:
+    """The nodes of the process whose ``use_intra_process_comms`` is true in the files (the
+    schema's default: true)."""
+    values = _settings(classes, files, (INTRA_PROCESS,))
+    return [cls.NODE for cls, v in zip(classes, values) if v[INTRA_PROCESS.name] is True]
 
 
 def realtime_settings(classes, files) -> tuple:
     """(priority, cpus, lock_memory, shared_memory, background) of the process, from the files:
     its highest-priority node's, and ``background`` only where every node of the process asks
-    for it (a container that also hosts a node of the sample's path stays on its scheduler).
-
-    Read before rclpy starts (a node's parameters exist only once it does);
-    invalid files are left to the nodes' own start-up check.
-    """
-    defaults = {p.name: p.default for p in REALTIME}
-    try:
-        raw = read_param_files(*files)
-        values = [{**defaults, **node_values(raw, cls.NODE)} for cls in classes]
-    except (ParameterError, OSError):
-        values = [defaults]
+    for it (a container that also hosts a node of the sample's path stays on its scheduler)."""
+    values = _settings(classes, files, REALTIME)
     best = dict(max(values, key=lambda v: v["realtime.priority"]))
     best[RT_BACKGROUND.name] = all(v[RT_BACKGROUND.name] is True for v in values)
     return tuple(best[p.name] for p in REALTIME)
