@@ -79,6 +79,52 @@ def test_a_message_is_delivered_after_the_callback_that_published_it():
     assert bus.unpublished() == []
 
 
+class _Writer:
+    """A DDS publisher's stand-in: what it writes goes into one log, in order."""
+
+    def __init__(self, topic, log):
+        self.topic, self.log = topic, log
+
+    def publish(self, data):
+        self.log.append((self.topic, data))
+
+
+def test_the_command_goes_out_before_the_chains_messages_reach_dds():
+    """The sample's path first: the filters' state and the speed surface's state reach the
+    next node on the bus at once, but their DDS writes (the recorder's copy) wait until the
+    bus has delivered everything, so the throttle command (no node of the container takes it,
+    DDS only) is written first.  The writes keep the order of their publication."""
+    bus = LocalBus({"filters", "speed"}, ["sensor_filters", "speed_surface", "manifold_surface"])
+    log = []
+    writers = {t: _Writer(t, log) for t in ("filters", "speed", "command")}
+
+    def speed_surface(data):
+        log.append(("speed surface got", data))
+        bus.post("speed", data + b">s", writers["speed"])
+
+    def manifold_surface(data):
+        log.append(("manifold surface got", data))
+        writers["command"].publish(data + b">c")  # not a bus topic: written at once
+
+    bus.subscribe("filters", speed_surface)
+    bus.subscribe("speed", manifold_surface)
+    bus.enter()  # the filters' DDS callback
+    bus.post("filters", b"k", writers["filters"])
+    assert log == []  # neither delivered nor written while the filters' callback runs
+    bus.leave()
+    assert log == [
+        ("speed surface got", b"k"),
+        ("manifold surface got", b"k>s"),
+        ("command", b"k>s>c"),
+        ("filters", b"k"),
+        ("speed", b"k>s"),
+    ]
+    # a timer's publication (depth 0): delivered, then written, before post returns
+    del log[:]
+    bus.post("speed", b"t", writers["speed"])
+    assert log == [("manifold surface got", b"t"), ("command", b"t>c"), ("speed", b"t")]
+
+
 def test_a_subscriber_whose_name_no_node_of_the_bus_publishes_is_named():
     """A remapping that parts a subscriber from its publisher in the container (it would never
     get a message): the container refuses to start, naming it (``process.run``)."""
@@ -100,8 +146,10 @@ def test_a_failing_subscriber_leaves_the_bus_usable():
         got.append(data)
 
     bus.subscribe("a", bad)
+    log = []
     with pytest.raises(RuntimeError):
-        bus.post("a", b"boom")
+        bus.post("a", b"boom", _Writer("a", log))
+    assert log == [("a", b"boom")]  # the other processes still get the message
     bus.post("a", b"ok")
     assert got == [b"ok"]
 

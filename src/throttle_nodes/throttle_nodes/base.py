@@ -443,12 +443,14 @@ class NodeBase:
 
     def publish_values(self, topic: str, stamp_ns: int, values: dict):
         """Publish ``values`` on ``topic`` (an output made by :meth:`create_outputs`) as bytes:
-        to DDS, and to the container's nodes that take it (after the present callback)."""
+        to DDS; a topic the container's nodes take goes to them first (after the present
+        callback), to DDS once the bus has delivered all (:meth:`local.LocalBus.post`)."""
         data = self._codecs[topic].encode_bytes(stamp_ns, values)
-        self._publishers_by_topic[topic].publish(data)
         resolved = self._local_outputs.get(topic)
-        if resolved is not None:
-            local.BUS.post(resolved, data)
+        if resolved is None:
+            self._publishers_by_topic[topic].publish(data)
+        else:
+            local.BUS.post(resolved, data, self._publishers_by_topic[topic])
 
     def subscribe_checked(self, topic: str, callback, gate: StampGate | None = None):
         """Subscribe to ``topic``; ``callback(stamp_ns, values)`` gets only messages that pass.

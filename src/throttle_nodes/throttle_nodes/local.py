@@ -15,6 +15,11 @@ the middle of its own sample; the messages of one callback go out first in, firs
 (:meth:`LocalBus.leave`).  One published from a timer (the actuator's safe command on a stale
 input) is delivered before its publish returns: the bus does not see timers begin and end.
 
+The sample's path first: a local topic's DDS write (for the recorder and the tools) waits
+until the bus has nothing left to deliver, so the chain's intermediate messages cost the
+throttle command no DDS write on its way out (:meth:`LocalBus.post`); the command itself,
+which no node of the container takes, is written at once.  The writes keep their order.
+
 A subscriber of a local topic has no DDS reader for it, so no other process's message on
 that topic is ever taken: a second publisher there is seen in the graph's publisher count
 (the node's publisher guard, ten times a second) and its messages are never used.
@@ -71,6 +76,7 @@ class LocalBus:
         self.publishers: set = set()  # resolved names a node of the bus publishes
         self.delivered = 0
         self._queue: deque = deque()
+        self._later: deque = deque()  # (DDS publisher, bytes) written once the queue is empty
         self._depth = 0
 
     def takes(self, topic: str, node: str) -> bool:
@@ -89,11 +95,14 @@ class LocalBus:
         """Subscribed names no node of the bus publishes (a remapping that parted them)."""
         return sorted(set(self.subscribers) - self.publishers)
 
-    def post(self, resolved: str, data: bytes):
+    def post(self, resolved: str, data: bytes, publisher=None):
         """Queue ``data`` for the subscribers of ``resolved``; delivered when the present
-        subscription callback returns, at once outside one (a timer's publication)."""
+        subscription callback returns, at once outside one (a timer's publication).  Then,
+        when nothing is left to deliver, ``publisher.publish(data)`` (its DDS write)."""
         for on_bytes in self.subscribers.get(resolved, ()):
             self._queue.append((on_bytes, data))
+        if publisher is not None:
+            self._later.append((publisher, data))
         if self._depth == 0:
             self._drain()
 
@@ -116,6 +125,10 @@ class LocalBus:
                 on_bytes(data)
         finally:
             self._depth -= 1
+            # the DDS writes, also after a failing subscriber: the other processes lose none
+            while self._later:
+                publisher, data = self._later.popleft()
+                publisher.publish(data)
 
 
 #: The process's bus: no local topics until a container sets one (:func:`install`).
