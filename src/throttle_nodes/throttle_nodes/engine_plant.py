@@ -64,12 +64,9 @@ END_GRACE_S = 0.3
 #: A sample with no command this long after it is counted unanswered [s]: the top of the
 #: latency histogram (:class:`throttle_core.timing.LoopStats`), 1 s.
 UNANSWERED_AFTER_S = LoopStats.BINS * LoopStats.BIN_S
-SENSORS = (
-    "engine/speed",
-    "engine/throttle_position",
-    "engine/manifold_pressure",
-    "engine/manifold_temperature",
-    "engine/throttle_air_flow",
+#: The measured topics, in the order the registry gives (the order of publication).
+SENSORS = tuple(
+    t for t in registry.NODES["engine_plant"].outputs if registry.TOPICS[t].qos == "sensor"
 )
 
 
