@@ -39,19 +39,26 @@ def test_fast_attacks_pass(tmp_path):
     assert late <= 2  # of 417 samples: the campaign itself (make attacks) asks for 0
 
 
-def test_an_unmatched_client_is_named(monkeypatch):
-    """A parameter client that never matched its node's service (here: no such node on the
-    domain) is listed in ``unmatched``, so a case that got no reply says the rig failed rather
-    than reading the silence as the node's answer."""
+def test_what_the_attacker_never_matched_is_named(monkeypatch):
+    """A parameter client that never matched its node's service, and a publisher that never
+    matched the topic's DDS readers (here: no graph on the domain), are listed in
+    ``unmatched``, so a case that got no reply, or whose messages reached nobody, says the rig
+    failed (and the campaign runs it again) rather than reading the silence as the node's
+    answer.  A campaign once failed two cases as "second publisher NOT reported" whose bag held
+    none of the attacker's messages."""
     from throttle_bringup import attacks
     from throttle_bringup.run import choose_domain
 
-    monkeypatch.setattr(attacks, "CLIENT_MATCH_S", 0.2)
+    monkeypatch.setattr(attacks, "MATCH_S", 0.2)
     domain, lock = choose_domain()
     att = attacks.Attacker(domain)
     try:
         att.client("no_such_node")
-        assert att.unmatched == ["no_such_node"]
+        att.publisher("speed_reference", settle=False)
+        assert att.unmatched == [
+            "the parameter service of no_such_node",
+            "the DDS readers of speed_reference (0 of 1)",
+        ]
     finally:
         att.close()
         lock.close()

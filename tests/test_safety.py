@@ -194,9 +194,10 @@ def test_fuzz_codecs_refuse_malformed_joint_states(names, position, velocity):
         assert set(TOPICS[topic].signals) <= set(decoded)
 
 
-def test_a_failed_case_is_rerun_only_after_the_hypervisor_stole_a_watchdog_timeout(monkeypatch):
-    """The campaigns rerun a failing case at most twice, and only when some CPU lost at least 36
-    ms (the watchdog's 3 periods) to the hypervisor during its run; each rerun is said."""
+def test_a_failed_case_is_rerun_only_when_the_host_or_the_rig_left_it_untested(monkeypatch):
+    """The campaigns rerun a failing case at most three times (``RERUNS``), and only when some
+    CPU lost at least 36 ms (the watchdog's 3 periods) to the hypervisor during its run, or the
+    rig says it did not test the case; each rerun is said."""
     from throttle_bringup import faults
 
     clock = {"steal": [0.0, 0.0], "per_run": 0.0}
@@ -246,6 +247,16 @@ def test_a_failed_case_is_rerun_only_after_the_hypervisor_stole_a_watchdog_timeo
     row = faults.with_reruns(once_then_calm, passed, say)
     assert not row["pass"] and "host_stole_every_run" not in row
     assert row["note"] == "run 1 failed while a CPU lost 40 ms to the hypervisor; n"
+    # a row the rig did not test (the attacker never matched the graph): run again with no
+    # loss, said; one it failed every time stays an ordinary failure, not marked as the host's
+    clock["per_run"] = 0.0
+    results = [False, True]
+    row = faults.with_reruns(run(results), passed, say, rig_failure=lambda r: "never matched")
+    assert row["pass"] and row["note"] == "run 1 failed untested: never matched; n"
+    results = [False] * 4 + [True]
+    row = faults.with_reruns(run(results), passed, say, rig_failure=lambda r: "never matched")
+    assert not row["pass"] and results == [True] and row["note"].count("untested") == 4
+    assert "host_stole_every_run" not in row
     # only rows failed in every run beside a loss make a campaign unmeasured
     stolen = {"pass": False, "host_stole_every_run": True}
     assert faults.host_stolen_failures([{"pass": True}, stolen]) == [stolen]

@@ -115,7 +115,8 @@ class Attacker:
         self.replies: dict = {}
         self.sent: dict = {}
         self.answered: dict = {}
-        self.unmatched: list = []  # nodes whose parameter service this client never matched
+        # what the attacker never matched: a node's parameter service, a topic's DDS readers
+        self.unmatched: list = []
         self.ready = threading.Event()  # set once the case's clients are ready (or given up)
         self.active = True
         self.domain = domain
@@ -141,7 +142,11 @@ class Attacker:
             if self.names:  # the campaign's runs take the runner's default grouping
                 groups = registry.process_groups(registry.DEFAULT_GROUPING, self.names)
                 need = len(local.dds_subscribers(topic, groups))
-            _wait_for(lambda: pub.get_subscription_count() >= need, 10.0)
+            _wait_for(lambda: pub.get_subscription_count() >= need, MATCH_S)
+            if pub.get_subscription_count() < need:
+                self.unmatched.append(
+                    f"the DDS readers of {topic} ({pub.get_subscription_count()} of {need})"
+                )
             if settle:
                 time.sleep(READER_SETTLE_S)
         return self.pubs[topic]
@@ -177,9 +182,9 @@ class Attacker:
             client = self.clients[node] = self.node.create_client(
                 SetParameters, f"{node}/set_parameters"
             )
-            _wait_for(client.service_is_ready, CLIENT_MATCH_S)
+            _wait_for(client.service_is_ready, MATCH_S)
             if not client.service_is_ready():
-                self.unmatched.append(node)
+                self.unmatched.append(f"the parameter service of {node}")
         return client
 
     def set_parameters(self, node, key, params):
@@ -380,8 +385,9 @@ STOPPED_S, STOP_AFTER_S = 2.0, 0.5
 LISTENER = "from throttle_bringup.attacks import listener_main; listener_main()"
 #: The listener's longest life, and how long the attack waits for it to match [s].
 LISTENER_LIFE_S, LISTENER_MATCH_S = 60.0, 8.0
-#: How long the attacker waits for its parameter clients to match the nodes' services [s].
-CLIENT_MATCH_S = 10.0
+#: How long the attacker waits for a parameter client to match its node's service, and for a
+#: publisher to match the topic's DDS readers [s]; what it never matched, the row names.
+MATCH_S = 10.0
 
 
 def listener_main(argv=None):
@@ -990,7 +996,7 @@ def run_case(
         # the service clients first: a request sent before the client matched the node's
         # service is lost unseen (the likely reading of a storm that got no answer at all in
         # two campaigns beside a hypervisor taking the CPUs for tenths of a second)
-        att.ready.wait(CLIENT_MATCH_S + 1.0)
+        att.ready.wait(MATCH_S + 1.0)
         times["start"] = att.now()
         case.act(att)
         att.leave()
@@ -1054,12 +1060,14 @@ def run_case(
     finally:
         att.close()
     own_ok, note = case.check(ev)
-    if ev["unmatched"]:
-        note = (
-            f"the attacker's client never matched the parameter service of "
-            f"{', '.join(ev['unmatched'])} within {CLIENT_MATCH_S:g} s (the rig's failure, not "
-            f"the node's); {note}"
-        )
+    rig = (
+        f"the attacker never matched {', '.join(ev['unmatched'])} within {MATCH_S:g} s (the "
+        "rig's failure, not the node's)"
+        if ev["unmatched"]
+        else ""
+    )
+    if rig:
+        note = f"{rig}; {note}"
     died = [f for f in ev["failures"] if "exited" in f]
     safe = ev["opened_deg"] <= 1e-6 and ev["excess_s"] <= EXCESS_S
     # a case that expects no trip must end tracking; one that expects it says so in its check
@@ -1087,6 +1095,7 @@ def run_case(
         f"{ev['armed_note']} when the attack began",
         "pass": ok,
         "result": "pass" if ok else "FAIL",
+        "rig_failure": rig,
     }
 
 
@@ -1236,6 +1245,7 @@ def run_campaign(
                     ),
                     lambda r: bool(r["pass"]),
                     lambda r, notes: {**r, "observed": "; ".join([*notes, r["observed"]])},
+                    rig_failure=lambda r: r.get("rig_failure", ""),
                 )
             )
         except Exception as exc:  # noqa: BLE001 - a crashing case is a failing row

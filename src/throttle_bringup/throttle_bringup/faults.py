@@ -521,22 +521,33 @@ STEAL_RERUN_MS = 36.0
 RERUNS = 3
 
 
-def with_reruns(run, passed, say):
+def with_reruns(run, passed, say, rig_failure=None):
     """``run()`` (a case's row), again while it fails (``passed(row)`` false) after a CPU lost
-    at least :data:`STEAL_RERUN_MS` to the hypervisor; ``say(row, notes)`` adds the reruns.
+    at least :data:`STEAL_RERUN_MS` to the hypervisor, or where ``rig_failure(row)`` says why
+    the rig did not test the case (an attacker that never reached the graph), at most
+    :data:`RERUNS` times; ``say(row, notes)`` adds the reruns.
 
     A row that failed in every run, each beside such a loss, says so for its last run too and
     carries ``"host_stole_every_run": True``: the rig could not measure the case then (the test
-    suite skips such a row, with its notes, rather than counting it as the code's failure)."""
-    notes = []
+    suite skips such a row, with its notes, rather than counting it as the code's failure).
+    A row the rig failed in every run stays a failure."""
+    notes, stolen = [], []
     for attempt in range(RERUNS + 1):
         before = steal_ms()
         row = run()
         lost = max((b - a for a, b in zip(before, steal_ms())), default=0.0)
-        if passed(row) or lost < STEAL_RERUN_MS:
+        if passed(row):
             break
-        notes.append(f"run {attempt + 1} failed while a CPU lost {lost:.0f} ms to the hypervisor")
-        if attempt == RERUNS:
+        if lost >= STEAL_RERUN_MS:
+            why = f"while a CPU lost {lost:.0f} ms to the hypervisor"
+        elif rig_failure is not None and rig_failure(row):
+            why = f"untested: {rig_failure(row)}"
+        else:
+            break
+        stolen.append(lost >= STEAL_RERUN_MS)
+        notes.append(f"run {attempt + 1} failed {why}")
+    else:
+        if all(stolen):
             row = {**row, "host_stole_every_run": True}
     return say(row, notes) if notes else row
 
