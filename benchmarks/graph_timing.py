@@ -56,7 +56,7 @@ from throttle_bags.analysis import diagnostics_summary, outcome
 from throttle_bags.reader import aligned, read_bag
 from throttle_bringup.run import GraphRunner, steal_ms
 from throttle_core import registry
-from throttle_core.config import config_dir
+from throttle_core.config import config_dir, merge_overrides
 from throttle_core.report import markdown_table, table
 from throttle_core.schemas import INTRA_PROCESS
 from throttle_nodes.local import ROLES
@@ -127,15 +127,6 @@ def without_ipc(ipc: bool) -> dict:
     }
 
 
-def _merged(*overrides) -> dict:
-    """Per-node parameter overrides, later ones added to earlier ones node by node."""
-    out: dict = {}
-    for each in overrides:
-        for node, values in each.items():
-            out.setdefault(node, {}).update(values)
-    return out
-
-
 def realtime_run(grouping, mode, load, seconds, folder, ipc=True) -> dict:
     """One real-time run (``mode`` of :data:`MODES`; ``ipc``: the container's bus); its figures."""
     runner = GraphRunner(
@@ -144,7 +135,9 @@ def realtime_run(grouping, mode, load, seconds, folder, ipc=True) -> dict:
         grouping=grouping,
         realtime=mode == "on",
         out=folder,
-        extra_params=_merged({"engine_plant": {"duration_s": float(seconds)}}, without_ipc(ipc)),
+        extra_params=merge_overrides(
+            {"engine_plant": {"duration_s": float(seconds)}}, without_ipc(ipc)
+        ),
         extra_files=[config_dir() / "modes" / "background.yaml"] if mode == "background" else (),
     )
     with Load(*LOADS[load]):

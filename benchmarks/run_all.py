@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from throttle_core.config import config_dir, load_scenario
+from throttle_core.config import config_dir, load_scenario, merge_overrides
 from throttle_core.metrics import throttle_activity, tracking_error
 from throttle_core.report import markdown_table
 from throttle_core.simulator import simulate
@@ -69,19 +69,11 @@ CONTROLLERS = {
 RECORD = ("engine/ground_truth:speed_rad_s", "speed_reference:speed_rad_s", "throttle/command")
 
 
-def _merge(*dicts):
-    out = {}
-    for d in dicts:
-        for node, values in d.items():
-            out.setdefault(node, {}).update(values)
-    return out
-
-
 def _one(job):
     """One offline run (one engine, Python floats): its RMS, peak and control effort."""
     name, controller, files, overrides, seed = job
     scenario = load_scenario(
-        name, *files, overrides=_merge(overrides, {"engine_plant": {"seed": seed}})
+        name, *files, overrides=merge_overrides(overrides, {"engine_plant": {"seed": seed}})
     )
     out = simulate(scenario, controller=controller, record=RECORD)
     err = tracking_error(out.t, out.speed, out.speed_des, scenario.settle_time)
@@ -98,9 +90,9 @@ def accuracy(seeds: int, duration: float | None, scenarios=None, workers=None):
     jobs, keys = [], []
     for label, (name, scen_over) in (scenarios or SCENARIOS).items():
         for ctl_label, (controller, files, ctl_over) in CONTROLLERS.items():
-            overrides = _merge(scen_over, ctl_over)
+            overrides = merge_overrides(scen_over, ctl_over)
             if duration is not None:
-                overrides = _merge(
+                overrides = merge_overrides(
                     overrides,
                     {
                         "engine_plant": {"duration_s": duration},

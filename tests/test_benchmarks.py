@@ -195,7 +195,9 @@ def test_the_runs_without_the_bus_set_only_parameters_the_nodes_declare():
     # merged with the run's own overrides node by node: the plant keeps its run length (a
     # plain dict merge of an entry for the plant lost it, and the runs without the bus were
     # 10 s, not 20)
-    merged = timing._merged({"engine_plant": {"duration_s": 20.0}}, {"engine_plant": {"x": 1}})
+    from throttle_core.config import merge_overrides  # what graph_timing merges them with
+
+    merged = merge_overrides({"engine_plant": {"duration_s": 20.0}}, {"engine_plant": {"x": 1}})
     assert merged == {"engine_plant": {"duration_s": 20.0, "x": 1}}
 
 

@@ -143,10 +143,9 @@ class Attacker:
                 groups = registry.process_groups(registry.DEFAULT_GROUPING, self.names)
                 need = len(local.dds_subscribers(topic, groups))
             _wait_for(lambda: pub.get_subscription_count() >= need, MATCH_S)
-            if pub.get_subscription_count() < need:
-                self.unmatched.append(
-                    f"the DDS readers of {topic} ({pub.get_subscription_count()} of {need})"
-                )
+            matched = pub.get_subscription_count()
+            if matched < need:
+                self.unmatched.append(f"the DDS readers of {topic} ({matched} of {need})")
             if settle:
                 time.sleep(READER_SETTLE_S)
         return self.pubs[topic]
@@ -1060,13 +1059,12 @@ def run_case(
     finally:
         att.close()
     own_ok, note = case.check(ev)
-    rig = (
-        f"the attacker never matched {', '.join(ev['unmatched'])} within {MATCH_S:g} s (the "
-        "rig's failure, not the node's)"
-        if ev["unmatched"]
-        else ""
-    )
-    if rig:
+    rig = ""
+    if ev["unmatched"]:
+        rig = (
+            f"the attacker never matched {', '.join(ev['unmatched'])} within {MATCH_S:g} s "
+            "(the rig's failure, not the node's)"
+        )
         note = f"{rig}; {note}"
     died = [f for f in ev["failures"] if "exited" in f]
     safe = ev["opened_deg"] <= 1e-6 and ev["excess_s"] <= EXCESS_S

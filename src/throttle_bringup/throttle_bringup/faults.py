@@ -538,13 +538,12 @@ def with_reruns(run, passed, say, rig_failure=None):
         lost = max((b - a for a, b in zip(before, steal_ms())), default=0.0)
         if passed(row):
             break
-        if lost >= STEAL_RERUN_MS:
-            why = f"while a CPU lost {lost:.0f} ms to the hypervisor"
-        elif rig_failure is not None and rig_failure(row):
-            why = f"untested: {rig_failure(row)}"
-        else:
+        stole = lost >= STEAL_RERUN_MS
+        rig = "" if stole or rig_failure is None else rig_failure(row)
+        if not stole and not rig:
             break
-        stolen.append(lost >= STEAL_RERUN_MS)
+        stolen.append(stole)
+        why = f"while a CPU lost {lost:.0f} ms to the hypervisor" if stole else f"untested: {rig}"
         notes.append(f"run {attempt + 1} failed {why}")
     else:
         if all(stolen):

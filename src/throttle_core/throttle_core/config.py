@@ -299,6 +299,16 @@ def check_cross_node(params: dict) -> None:
         )
 
 
+def merge_overrides(*overrides) -> dict:
+    """``{section: {name: value}}`` overrides in one, later ones added to earlier ones section
+    by section (a new dict: none of the arguments changes)."""
+    out: dict = {}
+    for each in overrides:
+        for node, values in (each or {}).items():
+            out.setdefault(node, {}).update(values)
+    return out
+
+
 def load_scenario(
     scenario, *extra_files, overrides: dict | None = None, check_maps: bool = True
 ) -> Scenario:
@@ -311,9 +321,7 @@ def load_scenario(
     """
     own = scenario_files(scenario)
     files = own + [Path(f) for f in extra_files]
-    raw = read_param_files(*files)
-    for node, values in (overrides or {}).items():
-        raw.setdefault(node, {}).update(values)
+    raw = merge_overrides(read_param_files(*files), overrides)
     check_param_files(raw, strict=True)
     params = {node: node_values(raw, node) for node in SCHEMAS}
     check_cross_node(params)
