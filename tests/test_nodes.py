@@ -679,3 +679,34 @@ def test_lifecycle_manager_asks_again_when_a_reply_is_lost(ros, monkeypatch):
         "get_state",
         "change_state",
     ]
+    # bring-up over: its 20 Hz timer and the start-up reports stop, the last report says ready
+    assert node._bring_up_timer.is_canceled() and node._startup_timer.is_canceled()
+    assert node._ready_reported["ready"] is True
+
+
+def test_recorder_ends_its_start_up_reports_at_the_first_sample(ros, tmp_path):
+    """The recorder has no sample of its own: the first of the plant's ground truth (one every
+    sample) ends its 20 Hz readiness reports, which only the plant's start gate reads; the
+    message itself is recorded."""
+    from throttle_bags.recorder import RecorderNode
+
+    node = ros.add(
+        RecorderNode(
+            context=ros.context,
+            parameter_overrides=[Parameter("bag_path", value=str(tmp_path / "bag"))],
+        )
+    )
+    feed = Feed(ros)
+    feed.collect("engine/ground_truth")  # matched with the recorder's reader too
+    ros.spin_until(
+        lambda: node.subscriptions_by_topic[node._sample_topic].get_publisher_count() > 0, 5.0
+    )
+    assert not node._startup_timer.is_canceled()
+    truth = dict.fromkeys(TOPICS["engine/ground_truth"].signals, 0.0)
+    feed.send("engine/ground_truth", H, truth)
+    assert ros.spin_until(lambda: node._startup_timer.is_canceled(), 5.0)
+    node.on_exit()
+    from throttle_bags.reader import raw_messages
+
+    recorded = [t for t, *_ in raw_messages(tmp_path / "bag") if t == "/engine/ground_truth"]
+    assert recorded == ["/engine/ground_truth"]

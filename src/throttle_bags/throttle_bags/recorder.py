@@ -97,6 +97,8 @@ class RecorderNode(NodeBase, Node):
         for name, topic in TOPICS.items():
             self._subscribe_known(name, topic)
         self._clock_topic = self._known.get(itf.CLOCK)
+        # the plant's ground truth comes every sample: its first ends the start-up reports
+        self._sample_topic = self._known.get("engine/ground_truth")
         self.create_timer(
             p["discovery_period_s"],
             self.discovery_callback,
@@ -199,6 +201,8 @@ class RecorderNode(NodeBase, Node):
         if len(data) > self.params["max_message_bytes"]:
             return self.refuse(topic, "oversized, not recorded")
         self.bag.write(topic, self.get_clock().now().nanoseconds, data)
+        if topic == self._sample_topic and not self._first_sample:
+            self.first_sample()
         if topic == self._clock_topic:
             self._clocks += 1
             if self._clocks % PROGRESS_EVERY == 0:

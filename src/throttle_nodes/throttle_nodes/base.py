@@ -627,7 +627,8 @@ class NodeBase:
             self.publish_diagnostics()
 
     def first_sample(self):
-        """Called on the first sample: from now on diagnostics follow the node's clock."""
+        """Called on the first sample: from now on diagnostics follow the node's clock (the
+        start-up reports, which only the plant's start gate reads, stop)."""
         self._first_sample = True
         self._startup_timer.cancel()
 

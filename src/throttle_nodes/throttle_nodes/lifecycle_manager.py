@@ -65,8 +65,11 @@ class LifecycleManagerNode(NodeBase, Node):
         self._pending = (None, 0.0)  # (client, sent at) of self._future
         self._deadline = time.monotonic() + self.params["transition_timeout_s"]
         self.done = not (self.params["autostart"] and self.names)
+        self._bring_up_timer = None
         if not self.done:
-            self.create_timer(0.05, self._bring_up, clock=Clock(clock_type=ClockType.STEADY_TIME))
+            self._bring_up_timer = self.create_timer(
+                0.05, self._bring_up, clock=Clock(clock_type=ClockType.STEADY_TIME)
+            )
         for name in self.names:
             if NODES[name].role == "plant":
                 self.create_subscription(
@@ -91,9 +94,18 @@ class LifecycleManagerNode(NodeBase, Node):
     def _fail(self, why: str):
         self._status = (ERROR, why)
         self.get_logger().error(why)
-        self.done = True
+        self._finish_bring_up()
         self.exit_code = 1
         self.finished = True
+
+    def _finish_bring_up(self):
+        """Bring-up over (done or failed): its timer and the start-up reports stop."""
+        self.done = True
+        if self._bring_up_timer is not None:
+            self._bring_up_timer.cancel()
+        self._ready_reported = self.readiness()  # the last report says how it ended
+        self.publish_diagnostics()
+        self.first_sample()
 
     def _bring_up(self):
         if self.done:
@@ -155,9 +167,9 @@ class LifecycleManagerNode(NodeBase, Node):
         if self._phase == "configure":
             self._phase, self._index = "activate", 0
             return
-        self.done = True
         self._status = (OK, f"{len(self.names)} managed node(s) active")
         self.get_logger().info(self._status[1])
+        self._finish_bring_up()
 
     def health(self):
         """Bring-up progress or its failure."""
