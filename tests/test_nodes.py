@@ -18,6 +18,7 @@ from throttle_core.registry import TOPICS
 from throttle_core.timing import WARN
 from throttle_core.units import R_AIR
 from throttle_nodes import interfaces as itf, lifecycle_manager
+from throttle_bags.recorder import RecorderNode
 from throttle_nodes.adaptation import AdaptationNode
 from throttle_nodes.base import ConfigurationError
 from throttle_nodes.manifold_surface import ManifoldSurfaceNode
@@ -688,8 +689,6 @@ def test_recorder_ends_its_start_up_reports_at_the_first_sample(ros, tmp_path):
     """The recorder has no sample of its own: the first of the plant's ground truth (one every
     sample) ends its 20 Hz readiness reports, which only the plant's start gate reads; the
     message itself is recorded."""
-    from throttle_bags.recorder import RecorderNode
-
     node = ros.add(
         RecorderNode(
             context=ros.context,
@@ -710,3 +709,65 @@ def test_recorder_ends_its_start_up_reports_at_the_first_sample(ros, tmp_path):
 
     recorded = [t for t, *_ in raw_messages(tmp_path / "bag") if t == "/engine/ground_truth"]
     assert recorded == ["/engine/ground_truth"]
+
+
+def test_the_node_that_has_the_tick_feeds_its_processs_clocks(ros):
+    """``take_clock``: two lock-step nodes of one process share one ``/clock`` subscription
+    (``share_clock``); the first that takes the clock detaches it (none left on the graph), the
+    other is told it is fed already, and a feed of 24 ms (two samples) sets both clocks.  A
+    ``/clock`` from the domain then moves neither."""
+    from rosgraph_msgs.msg import Clock
+
+    from throttle_nodes.process import share_clock
+
+    sim = [Parameter("use_sim_time", value=True)]
+    a = ros.add(SensorFiltersNode(context=ros.context, parameter_overrides=sim))
+    b = ros.add(SpeedSurfaceNode(context=ros.context, parameter_overrides=sim))
+    assert share_clock([a, b])
+    assert ros.spin_until(lambda: ros.node.count_subscribers("/clock") == 1)
+    assert a.take_clock() and not b.take_clock()
+    assert ros.spin_until(lambda: ros.node.count_subscribers("/clock") == 0)
+    a.feed_clock(2 * H)
+    assert a.get_clock().now().nanoseconds == b.get_clock().now().nanoseconds == 2 * H
+    pub = ros.node.create_publisher(Clock, "/clock", 10)
+    msg = Clock()
+    msg.clock.sec = 100
+    end = time.monotonic() + 0.3
+    while time.monotonic() < end:
+        pub.publish(msg)
+        ros.spin_until(lambda: False, 0.02)
+    assert a.get_clock().now().nanoseconds == b.get_clock().now().nanoseconds == 2 * H
+
+
+def test_the_recorders_clock_is_the_clock_it_records(ros, tmp_path):
+    """In lock-step the recorder's clock follows the ``/clock`` it records (one reader of the
+    tick, not two): a tick of 3 s sets it before the tick is written, so the tick is recorded
+    at its own time, 3 s.  Bytes too short for a time, or with 2e9 ns, leave the clock."""
+    import struct
+
+    from rosgraph_msgs.msg import Clock
+
+    from throttle_bags.reader import raw_messages
+
+    node = ros.add(
+        RecorderNode(
+            context=ros.context,
+            parameter_overrides=[
+                Parameter("bag_path", value=str(tmp_path / "bag")),
+                Parameter("use_sim_time", value=True),
+            ],
+        )
+    )
+    pub = ros.node.create_publisher(Clock, "/clock", itf.topic_qos(itf.CLOCK))
+    assert ros.spin_until(lambda: pub.get_subscription_count() == 2)  # its time source, its bag
+    msg = Clock()
+    msg.clock.sec = 3
+    pub.publish(msg)
+    assert ros.spin_until(lambda: node.get_clock().now().nanoseconds == 3_000_000_000, 5.0)
+    assert ros.spin_until(lambda: pub.get_subscription_count() == 1)  # the bag's alone
+    node._clock_tick(bytes([0, 1, 0, 0, 5]))
+    node._clock_tick(bytes([0, 1, 0, 0]) + struct.pack("<iI", 4, 2_000_000_000))
+    assert node.get_clock().now().nanoseconds == 3_000_000_000
+    node.on_exit()
+    ticks = [(t, ns) for t, _, ns, _ in raw_messages(tmp_path / "bag") if t == "/clock"]
+    assert ticks == [("/clock", 3_000_000_000)]

@@ -29,6 +29,7 @@ Parameters: the ``recorder`` schema (``bag_path``: absolute, or relative to
 from __future__ import annotations
 
 import os
+import struct
 import time
 from pathlib import Path
 
@@ -97,6 +98,7 @@ class RecorderNode(NodeBase, Node):
         for name, topic in TOPICS.items():
             self._subscribe_known(name, topic)
         self._clock_topic = self._known.get(itf.CLOCK)
+        self._feeds_clock = None  # whether the recorded /clock sets the node's clock
         # the plant's ground truth comes every sample: its first ends the start-up reports
         self._sample_topic = self._known.get("engine/ground_truth")
         self.create_timer(
@@ -200,6 +202,8 @@ class RecorderNode(NodeBase, Node):
             return
         if len(data) > self.params["max_message_bytes"]:
             return self.refuse(topic, "oversized, not recorded")
+        if topic == self._clock_topic:
+            self._clock_tick(data)
         self.bag.write(topic, self.get_clock().now().nanoseconds, data)
         if topic == self._sample_topic and not self._first_sample:
             self.first_sample()
@@ -207,6 +211,18 @@ class RecorderNode(NodeBase, Node):
             self._clocks += 1
             if self._clocks % PROGRESS_EVERY == 0:
                 self._progress.publish(data)
+
+    def _clock_tick(self, data: bytes):
+        """The recorded ``/clock`` sets the recorder's clock too (``take_clock``: one reader of
+        the tick, not two); a message too short for a ``builtin_interfaces/Time`` is recorded
+        and leaves the clock as it was."""
+        if self._feeds_clock is None:
+            self._feeds_clock = self.take_clock()
+        if self._feeds_clock and len(data) >= 12:
+            endian = "<" if data[1] == 1 else ">"  # CDR encapsulation: 0x0001 little-endian
+            sec, nanosec = struct.unpack_from(endian + "iI", data, 4)
+            if sec >= 0 and nanosec < 1_000_000_000:
+                self.feed_clock(sec * 1_000_000_000 + nanosec)
 
     def diagnostic_values(self) -> dict:
         """Messages, topics and the file being written."""

@@ -169,7 +169,10 @@ def node_overrides(
     out = {}
     for name in names:
         spec = registry.NODES[name]
-        values = {"use_sim_time": bool(lockstep)}
+        # the lifecycle manager keeps the wall clock in lock-step: it times its requests on the
+        # steady clock and takes no sample, and a /clock subscription cost its process 0.3 ms
+        # of CPU a sample (0.37 against 0.06 ms, one process per node; measured)
+        values = {"use_sim_time": bool(lockstep) and spec.role != "manager"}
         if spec.role == "plant":
             values["start_nodes"] = ",".join(
                 n for n in names if registry.NODES[n].role not in ("plant", "manager")

@@ -58,6 +58,7 @@ from rcl_interfaces.msg import (
     SetParametersResult,
 )
 from rclpy.clock import Clock, ClockType
+from rosgraph_msgs.msg import Clock as ClockMsg
 from rclpy.exceptions import ParameterException
 from rclpy.lifecycle import TransitionCallbackReturn
 from rclpy.node import Node
@@ -594,6 +595,32 @@ class NodeBase:
                 out[f"matched.{topic}"] = pub.get_subscription_count() + on_bus
         out["ready"] = out["inputs_connected"] and self.is_ready()
         return out
+
+    def take_clock(self) -> bool:
+        """In lock-step, take this process's clock off its ``/clock`` subscription: from now on
+        :meth:`feed_clock` sets it.  For a node that has each tick anyway (the plant publishes
+        it, the recorder records it): a second reader of the same tick cost its process about
+        0.3 ms of CPU a sample (measured, one process per node).  Called once the run has
+        started, so the start gate counted the subscription as before.  True if this node now
+        feeds the clock; False in real time, where rclpy keeps the time source elsewhere than
+        ``Node._time_source`` (7.1), or where another node of the process already feeds it."""
+        source = self.clock_source
+        if not self.lockstep or not hasattr(source, "clock_callback"):
+            return False
+        owner = getattr(source, "fed_by", None)
+        if owner is None:
+            source.detach_node()  # its /clock subscription goes
+            source.fed_by = owner = self.NODE
+        if owner != self.NODE:
+            return False
+        self._clock_msg = ClockMsg()
+        return True
+
+    def feed_clock(self, stamp_ns: int):
+        """Set the clocks of this node's time source to ``stamp_ns`` (see :meth:`take_clock`)."""
+        msg = self._clock_msg
+        msg.clock.sec, msg.clock.nanosec = divmod(int(stamp_ns), 1_000_000_000)
+        self.clock_source.clock_callback(msg)
 
     def clock_report(self) -> dict:
         """In lock-step, the ``/clock`` subscription serving this node's clock: the publishers

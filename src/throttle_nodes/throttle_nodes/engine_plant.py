@@ -109,6 +109,7 @@ class EnginePlantNode(NodeBase, LifecycleNode):
         self._reports: dict = {}
         self._diag_sub = None
         self._gate_timer = self._sample_timer = None
+        self._feeds_clock = None  # whether this node sets its process's clock (take_clock)
         self.create_timer(0.05, self._lockstep_watchdog, clock=self._wall)
         self.running = False
         self.k = 0
@@ -224,7 +225,8 @@ class EnginePlantNode(NodeBase, LifecycleNode):
                     missing.append(f"{name}: hears {value} of {need} publishers on {topic}")
         for topic, pub in self._publishers_by_topic.items():
             need = len(registry.subscribers(topic, names))
-            if topic == itf.CLOCK:
+            if topic == itf.CLOCK and self.k == 0:
+                # the clocks must hear the first tick; on a resume some are fed (take_clock)
                 need += len(self.clock_readers())
             if pub.get_subscription_count() < need:
                 missing.append(f"{topic} matched {pub.get_subscription_count()} of {need}")
@@ -289,6 +291,10 @@ class EnginePlantNode(NodeBase, LifecycleNode):
         self._answered = False
         self.stats.arrival(self._sample_wall)
         if self.lockstep:
+            if self._feeds_clock is None:  # the first sample: the run has started
+                self._feeds_clock = self.take_clock()
+            if self._feeds_clock:  # this process's clocks before anything reads them
+                self.feed_clock(stamp)
             self.publish_values(itf.CLOCK, stamp, {})
         outputs, action = self.core.sample(self.k * self.period_s)
         # out-of-order stamps: the sensors keep the stamp of their last sample (every one a
