@@ -304,14 +304,24 @@ def markdown(results) -> str:
         )
     if not results["lockstep"]:
         return "\n".join(lines) + "\n"
-    lines += ["", "Lock-step, the 10 s scenario:", ""]
+    rounds = results.get("lockstep_repeats", 1)
+    lines += [
+        "",
+        f"Lock-step, the 10 s scenario, {rounds} round(s) of the groupings (medians):",
+        "",
+    ]
     heads = ["grouping", *ipc_head, "whole run [s]", "x real time"]
     heads += ["sample loop [s]", "x real time"]
     heads += ["CPU per sample, all processes [ms]", "x real time the CPUs allow"]
+    heads += ["sample loop x real time, each round"]
+    loops: dict = {}
+    for r in (r for r in results["runs"] if "load" not in r):
+        loops.setdefault((r["grouping"], r.get("ipc", "on")), []).append(r["x_real_time_loop"])
     cells = [
         [r["grouping"], *ipc(r), f"{r['wall_s']:.1f}", f"{r['x_real_time_run']:.2f}"]
         + [f"{r['loop_s']:.2f}", f"{r['x_real_time_loop']:.2f}"]
         + [f"{r.get('cpu_ms_per_sample', nan):.2f}", f"{r.get('x_real_time_cpu_bound', nan):.2f}"]
+        + [", ".join(f"{x:.2f}" for x in loops.get((r["grouping"], r.get("ipc", "on")), []))]
         for r in results["lockstep"]
     ]
     return "\n".join(lines + [markdown_table(heads, cells)]) + "\n"
@@ -328,6 +338,12 @@ def main(argv=None) -> int:
         "--ipc", default="on", help="on, off or on,off: the container's bus (intra-process)"
     )
     parser.add_argument("--repeats", type=int, default=1)
+    parser.add_argument(
+        "--lockstep-repeats",
+        type=int,
+        default=3,
+        help="lock-step rounds over the groupings (the host's speed varies by minutes)",
+    )
     parser.add_argument("--no-lockstep", action="store_true")
     parser.add_argument("--out", type=Path, default=Path("results") / "timing")
     args = parser.parse_args(argv)
@@ -360,15 +376,18 @@ def main(argv=None) -> int:
                                     ipc,
                                 )
                             )
-            if not args.no_lockstep:
-                for grouping in groupings:
-                    for ipc in ipcs:
-                        print(f"lock-step: {grouping}, ipc {ipc} ({repeat + 1})", flush=True)
-                        folder = Path(tmp) / f"ls_{repeat}_{grouping}_{ipc}"
-                        lock.append(lockstep_run(grouping, folder, ipc))
+        # lock-step in rounds, the groupings side by side in each: a slow minute of the host
+        # then slows one run of each, not every run of one grouping
+        for repeat in range(0 if args.no_lockstep else args.lockstep_repeats):
+            for grouping in groupings:
+                for ipc in ipcs:
+                    print(f"lock-step: {grouping}, ipc {ipc} ({repeat + 1})", flush=True)
+                    folder = Path(tmp) / f"ls_{repeat}_{grouping}_{ipc}"
+                    lock.append(lockstep_run(grouping, folder, ipc))
     results = {
         "seconds": args.seconds,
         "repeats": args.repeats,
+        "lockstep_repeats": 0 if args.no_lockstep else args.lockstep_repeats,
         "when": time.strftime("%Y-%m-%d"),
         "realtime": _median_rows(rows, ("grouping", "realtime", "load", "ipc")),
         "lockstep": _median_rows(lock, ("grouping", "ipc")) if lock else [],

@@ -161,6 +161,35 @@ def test_timing_table_sums_what_a_run_must_not_hide():
     assert line.endswith("| 1.30 | 50 |")
 
 
+def test_lock_step_rows_give_the_median_of_the_rounds_and_each_round():
+    """Three lock-step rounds of one grouping whose sample loops took 2.0, 5.0 and 2.5 s of the
+    10 s scenario (5.00, 2.00 and 4.00 x real time): the row gives the median loop, 2.50 s, its
+    4.00 x, and each round's 5.00, 2.00, 4.00 in their order, so a slow minute of the host
+    shows as one round, not as the grouping's speed."""
+    timing = _graph_timing()
+    runs = [
+        dict(grouping="isolated", ipc="on", ok=True, simulated_s=10.0, wall_s=w, loop_s=loop)
+        for w, loop in ((5.0, 2.0), (9.0, 5.0), (6.0, 2.5))
+    ]
+    for r in runs:
+        r.update(x_real_time_run=10.0 / r["wall_s"], x_real_time_loop=10.0 / r["loop_s"])
+        r.update(cpu_ms_per_sample=5.0, x_real_time_cpu_bound=4.8)
+    rows = timing._median_rows(runs, ("grouping", "ipc"))
+    text = timing.markdown(
+        {
+            "seconds": 60.0,
+            "repeats": 1,
+            "lockstep_repeats": 3,
+            "realtime": [],
+            "lockstep": rows,
+            "runs": runs,
+        }
+    )
+    assert "3 round(s)" in text
+    line = next(li for li in text.splitlines() if li.startswith("| isolated"))
+    assert line == "| isolated | 6.0 | 1.67 | 2.50 | 4.00 | 5.00 | 4.80 | 5.00, 2.00, 4.00 |"
+
+
 def test_the_cpu_bound_of_a_lock_step_loop():
     """834 samples (10 s at 12 ms) whose processes used 1.2 + 0.9 + 0.9 = 3.0 s of CPU: 3.0 / 834
     = 3.60 ms a sample; on 2 CPUs the loop takes at least 1.5 s, so at most 10 / 1.5 = 6.67 x
