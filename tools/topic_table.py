@@ -48,7 +48,9 @@ def table() -> str:
         writers = f" (writers {WRITER_DEPTH})" if t.qos != "diagnostics" else ""
         signals = LAYOUT[t.layout].format(", ".join(t.signals), joint=t.joint)
         if t.name == "/clock":
-            pubs, subs = ["engine_plant (lock-step)"], ["every node (use_sim_time)", "recorder"]
+            pubs = ["engine_plant (lock-step; its process's clock set as it publishes)"]
+            subs = ["each controller process's clock (use_sim_time)"]
+            subs += ["recorder (its clock set from what it records)"]
         elif t.name == "/diagnostics":
             pubs, subs = ["every node"], ["engine_plant (start gate)", "recorder", "monitoring"]
         else:
