@@ -54,7 +54,7 @@ import numpy as np
 
 from throttle_bags.analysis import diagnostics_summary, outcome
 from throttle_bags.reader import aligned, read_bag
-from throttle_bringup.run import GraphRunner, steal_ms
+from throttle_bringup.run import GraphRunner, HostSteal
 from throttle_core import registry
 from throttle_core.config import config_dir, merge_overrides
 from throttle_core.report import markdown_table, table
@@ -141,9 +141,9 @@ def realtime_run(grouping, mode, load, seconds, folder, ipc=True) -> dict:
         extra_files=[config_dir() / "modes" / "background.yaml"] if mode == "background" else (),
     )
     with Load(*LOADS[load]):
-        before = steal_ms()
+        host = HostSteal()
         result = runner.run(timeout_s=seconds + 120)
-        stolen = max((b - a for a, b in zip(before, steal_ms())), default=nan)
+        stolen = host.most_ms(nan)
     data = read_bag(result.bag)
     stamps = data["engine/ground_truth"].stamp_ns
     gaps = np.diff(stamps) * 1e-9

@@ -150,3 +150,17 @@ def test_the_start_gate_counts_one_clock_reader_per_subscription():
     assert gate.clock_readers() == {"host:7:a", "host:8:b", "host:9:c"}
     del reports["adaptation"]["clock.reader"]
     assert len(gate.clock_readers()) == 4  # adaptation's own: node:adaptation
+
+
+def test_the_lifecycle_manager_keeps_the_wall_clock_in_lock_step():
+    """In lock-step every node runs on ``/clock`` but the lifecycle manager: it takes no sample
+    and times its requests on the steady clock, and a ``/clock`` reader cost its process about
+    0.3 ms of CPU a sample.  In real time none is on sim time."""
+    from throttle_bringup.graph import node_overrides
+    from throttle_core import registry
+
+    names = registry.node_names("sliding")
+    lock = node_overrides(names, lockstep=True)
+    assert "lifecycle_manager" in lock and lock["lifecycle_manager"]["use_sim_time"] is False
+    assert all(v["use_sim_time"] for n, v in lock.items() if n != "lifecycle_manager")
+    assert not any(v["use_sim_time"] for v in node_overrides(names, lockstep=False).values())

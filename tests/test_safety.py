@@ -215,7 +215,9 @@ def test_a_failed_case_is_rerun_only_when_the_host_or_the_rig_left_it_untested(m
     def say(row, notes):
         return {**row, "note": "; ".join([*notes, row["note"]])}
 
-    monkeypatch.setattr(faults, "steal_ms", steal)
+    from throttle_bringup import run as runner
+
+    monkeypatch.setattr(runner, "steal_ms", steal)  # what HostSteal reads
     passed = lambda r: r["pass"]  # noqa: E731
     # no steal: a failure stands, run once
     results = [False, True]

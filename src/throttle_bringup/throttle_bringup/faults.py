@@ -47,7 +47,7 @@ from throttle_core.report import markdown_table, table
 from throttle_core.schemas import SAFE_DEG, SAMPLE_PERIOD
 from throttle_nodes import realtime as rt
 
-from .run import GraphRunner, fresh_folder, steal_ms
+from .run import GraphRunner, HostSteal, fresh_folder
 
 H = SAMPLE_PERIOD.default
 #: The safe command must come within this many periods of the fault (36 ms).
@@ -533,9 +533,9 @@ def with_reruns(run, passed, say, rig_failure=None):
     A row the rig failed in every run stays a failure."""
     notes, stolen = [], []
     for attempt in range(RERUNS + 1):
-        before = steal_ms()
+        host = HostSteal()
         row = run()
-        lost = max((b - a for a, b in zip(before, steal_ms())), default=0.0)
+        lost = host.most_ms()
         if passed(row):
             break
         stole = lost >= STEAL_RERUN_MS

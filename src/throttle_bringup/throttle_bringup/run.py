@@ -135,6 +135,18 @@ def steal_ms() -> list[float]:
     return out
 
 
+class HostSteal:
+    """What the hypervisor takes of this machine's CPUs from now on (:func:`steal_ms`)."""
+
+    def __init__(self):
+        self._before = steal_ms()
+
+    def most_ms(self, default: float = 0.0) -> float:
+        """The most time any one CPU was taken away so far [ms]; ``default`` where the machine
+        does not say."""
+        return max((b - a for a, b in zip(self._before, steal_ms())), default=default)
+
+
 def fresh_folder(folder: Path) -> Path:
     """A run's folder, emptied of an earlier run's (a recorder never writes over a bag): the
     campaigns and the figures own their output folders and rerun into them."""
