@@ -742,7 +742,8 @@ def test_the_node_that_has_the_tick_feeds_its_processs_clocks(ros):
 def test_the_recorders_clock_is_the_clock_it_records(ros, tmp_path):
     """In lock-step the recorder's clock follows the ``/clock`` it records (one reader of the
     tick, not two): a tick of 3 s sets it before the tick is written, so the tick is recorded
-    at its own time, 3 s.  Bytes too short for a time, or with 2e9 ns, leave the clock."""
+    at its own time, 3 s.  Bytes too short for a time, or with 2e9 ns, leave the clock; a
+    big-endian tick of 5 s (another encapsulation: read by rclpy's deserialisation) sets it."""
     import struct
 
     from rosgraph_msgs.msg import Clock
@@ -768,6 +769,8 @@ def test_the_recorders_clock_is_the_clock_it_records(ros, tmp_path):
     node._clock_tick(bytes([0, 1, 0, 0, 5]))
     node._clock_tick(bytes([0, 1, 0, 0]) + struct.pack("<iI", 4, 2_000_000_000))
     assert node.get_clock().now().nanoseconds == 3_000_000_000
+    node._clock_tick(bytes([0, 0, 0, 0]) + struct.pack(">iI", 5, 0))
+    assert node.get_clock().now().nanoseconds == 5_000_000_000
     node.on_exit()
     ticks = [(t, ns) for t, _, ns, _ in raw_messages(tmp_path / "bag") if t == "/clock"]
     assert ticks == [("/clock", 3_000_000_000)]

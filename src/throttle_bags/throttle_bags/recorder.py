@@ -29,17 +29,18 @@ Parameters: the ``recorder`` schema (``bag_path``: absolute, or relative to
 from __future__ import annotations
 
 import os
-import struct
 import time
 from pathlib import Path
 
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
+from rosgraph_msgs.msg import Clock as ClockMsg
 
 from throttle_core.registry import PROGRESS_EVERY, TOPICS
 from throttle_core.timing import ERROR, OK
-from throttle_nodes import interfaces as itf
+from throttle_nodes import cdr, interfaces as itf
 from throttle_nodes.base import ConfigurationError, NodeBase
 from throttle_nodes.process import main as run_main
 
@@ -214,15 +215,22 @@ class RecorderNode(NodeBase, Node):
 
     def _clock_tick(self, data: bytes):
         """The recorded ``/clock`` sets the recorder's clock too (``take_clock``: one reader of
-        the tick, not two); a message too short for a ``builtin_interfaces/Time`` is recorded
-        and leaves the clock as it was."""
+        the tick, not two): read as the graph writes it (``cdr.time_ns``), anything else through
+        rclpy's deserialisation.  A tick that holds no time is recorded and leaves the clock."""
         if self._feeds_clock is None:
             self._feeds_clock = self.take_clock()
-        if self._feeds_clock and len(data) >= 12:
-            endian = "<" if data[1] == 1 else ">"  # CDR encapsulation: 0x0001 little-endian
-            sec, nanosec = struct.unpack_from(endian + "iI", data, 4)
-            if sec >= 0 and nanosec < 1_000_000_000:
-                self.feed_clock(sec * 1_000_000_000 + nanosec)
+        if not self._feeds_clock:
+            return
+        stamp = cdr.time_ns(data)
+        if stamp is None:
+            try:
+                t = deserialize_message(data, ClockMsg).clock
+            except Exception:  # noqa: BLE001 - bytes that are no Clock: nothing to set
+                return
+            if t.sec < 0 or t.nanosec >= 1_000_000_000:
+                return
+            stamp = t.sec * 1_000_000_000 + t.nanosec
+        self.feed_clock(stamp)
 
     def diagnostic_values(self) -> dict:
         """Messages, topics and the file being written."""
