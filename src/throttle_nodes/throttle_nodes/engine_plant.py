@@ -4,7 +4,9 @@ Publishes every sample k (stamp ``t_k``): ``engine/speed``,
 ``engine/throttle_position``, ``engine/manifold_pressure``,
 ``engine/manifold_temperature``, ``engine/throttle_air_flow`` (noisy
 sensors) and ``engine/ground_truth`` (noise-free state, for analysis: no
-controller reads it); in lock-step also ``/clock``.  Subscribes to
+controller reads it); in lock-step also ``/clock``, which from the first
+sample on sets its own process's clocks as well, without reading the tick
+back (:meth:`NodeBase.take_clock`).  Subscribes to
 ``throttle/command``, as the throttle body's driver would: a command is taken
 only if its stamp lies within ``[now - timeout, now + tolerance]``, is newer
 than the last one, and is reachable at the stepper's rate

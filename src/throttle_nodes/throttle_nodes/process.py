@@ -193,7 +193,10 @@ def share_clock(nodes) -> bool:
     ``clock_source`` names the source that serves it (its start-gate report
     counts that source's subscription, :meth:`NodeBase.clock_report`).
     ``use_sim_time`` is fixed at start (``base.FIXED_AT_START``), so no
-    detached source is asked to switch later.  rclpy 7.1 keeps a node's time
+    detached source is asked to switch later.  Once the run has started, a
+    node that has each tick anyway feeds the shared source itself and its
+    subscription goes too (:meth:`NodeBase.take_clock`: the plant, in the
+    single grouping).  rclpy 7.1 keeps a node's time
     source in ``Node._time_source``, with no public accessor; where that is
     not so, each node keeps its own subscription and this returns False.
     """
