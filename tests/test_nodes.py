@@ -680,8 +680,9 @@ def test_lifecycle_manager_asks_again_when_a_reply_is_lost(ros, monkeypatch):
         "get_state",
         "change_state",
     ]
-    # bring-up over: its 20 Hz timer and the start-up reports stop, the last report says ready
-    assert node._bring_up_timer.is_canceled() and node._startup_timer.is_canceled()
+    # bring-up over: its 20 Hz timer stops, the report says ready; the start-up reports go on
+    # (on the wall clock in lock-step, they put the manager into a short run's bag)
+    assert node._bring_up_timer.is_canceled() and not node._startup_timer.is_canceled()
     assert node._ready_reported["ready"] is True
 
 

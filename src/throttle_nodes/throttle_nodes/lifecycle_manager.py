@@ -80,6 +80,7 @@ class LifecycleManagerNode(NodeBase, Node):
         """The plant stopped sampling (end of a run, or deactivated): deactivate the actuators."""
         if event.goal_state.id != State.PRIMARY_STATE_INACTIVE or not self.done:
             return
+        self.publish_diagnostics()  # the manager's status at the run's end, into the bag
         for name in self.names:
             if NODES[name].role != "plant":
                 self.get_logger().info(f"the plant stopped sampling: deactivate {name}")
@@ -99,13 +100,15 @@ class LifecycleManagerNode(NodeBase, Node):
         self.finished = True
 
     def _finish_bring_up(self):
-        """Bring-up over (done or failed): its timer and the start-up reports stop."""
+        """Bring-up over (done or failed): its timer stops, and a report says how it ended.  The
+        start-up reports go on (twice a second): in lock-step this node keeps the wall clock,
+        and a short run can end before its diagnostics' first second, out of every bag."""
         self.done = True
         if self._bring_up_timer is not None:
             self._bring_up_timer.cancel()
-        self._ready_reported = self.readiness()  # the last report says how it ended
+        self._ready_reported = self.readiness()
+        self._ready_sent = time.monotonic()
         self.publish_diagnostics()
-        self.first_sample()
 
     def _bring_up(self):
         if self.done:
