@@ -227,10 +227,9 @@ class RecorderNode(NodeBase, Node):
                 t = deserialize_message(data, ClockMsg).clock
             except Exception:  # noqa: BLE001 - bytes that are no Clock: nothing to set
                 return
-            if t.sec < 0 or t.nanosec >= 1_000_000_000:
-                return
-            stamp = t.sec * 1_000_000_000 + t.nanosec
-        self.feed_clock(stamp)
+            stamp = cdr.valid_time_ns(t.sec, t.nanosec)
+        if stamp is not None:
+            self.feed_clock(stamp)
 
     def diagnostic_values(self) -> dict:
         """Messages, topics and the file being written."""

@@ -38,10 +38,15 @@ _F64 = struct.Struct("<d")
 def time_ns(data: bytes) -> int | None:
     """The time at the start of a message of the graph's encoding whose first field is a
     ``builtin_interfaces/Time`` (``rosgraph_msgs/Clock``) [ns]; None for other bytes (another
-    encapsulation, too short) or for a time that is not one (negative, 1e9 ns or more)."""
+    encapsulation, too short) or for a time that is not one (:func:`valid_time_ns`)."""
     if len(data) < _ORIGIN + _TIME.size or data[:_ORIGIN] != ENCAPSULATION:
         return None
-    sec, nanosec = _TIME.unpack_from(data, _ORIGIN)
+    return valid_time_ns(*_TIME.unpack_from(data, _ORIGIN))
+
+
+def valid_time_ns(sec: int, nanosec: int) -> int | None:
+    """A ``builtin_interfaces/Time``'s fields as nanoseconds; None for a time that is not one
+    (negative seconds, 1e9 ns or more)."""
     if sec < 0 or nanosec >= 1_000_000_000:
         return None
     return sec * 1_000_000_000 + nanosec
