@@ -15,13 +15,23 @@ CHAIN = {
     "adaptation/estimates",  # adaptation -> both surfaces (next sample)
 }
 
+#: What the chain reads of the plant (registry: the inputs of sensor_filters, speed_reference
+#: and manifold_surface among the plant's outputs).
+PLANT_TO_CHAIN = {
+    "engine/speed",
+    "engine/throttle_position",
+    "engine/manifold_pressure",
+    "engine/manifold_temperature",
+}
+
 
 @pytest.mark.parametrize(
     "grouping, controller, carried",
     [
         ("control", "sliding", {"control": CHAIN}),
-        # the plant in the container keeps DDS: engine/* and throttle/command are not carried
-        ("single", "sliding", {"graph": CHAIN}),
+        # the plant in the container: the sensors the chain reads and the command it answers
+        # with; the air flow and the ground truth, which only the recorder reads, are not
+        ("single", "sliding", {"graph": CHAIN | PLANT_TO_CHAIN | {"throttle/command"}}),
         ("control", "pi", {"control": {"sensor_filters/state", "speed_reference"}}),
         # one node per process: nothing to carry
         ("isolated", "sliding", {}),
@@ -123,6 +133,53 @@ def test_the_command_goes_out_before_the_chains_messages_reach_dds():
     del log[:]
     bus.post("speed", b"t", writers["speed"])
     assert log == [("manifold surface got", b"t"), ("command", b"t>c"), ("speed", b"t")]
+
+
+def test_the_plants_sample_reaches_the_chain_after_its_timer_and_the_recorder_after_the_command():
+    """The single grouping: the plant's timer publishes a sample as a callback of the bus
+    (``local.callback``), so the chain runs once the timer has returned, never inside it; the
+    command comes back over the bus; every DDS write, the ground truth's too (no node of the
+    path takes it: ``write_after``), follows the command's delivery to the plant."""
+    from throttle_nodes import local
+
+    bus = local.install(registry.node_names("sliding", roles=registry.PATH_ROLES))
+    try:
+        assert {"engine/speed", "throttle/command"} <= bus.topics
+        assert not local.path_takes("engine/ground_truth")  # the recorder's only
+        assert local.path_takes("throttle/command") and local.path_takes("engine/speed")
+        log = []
+        writers = {t: _Writer(t, log) for t in ("speed", "truth", "command")}
+
+        def chain(data):  # the chain's whole sample, ending in the command
+            log.append(("chain got", data))
+            bus.post("command", data + b">c", writers["command"])
+
+        def plant_command(data):
+            log.append(("plant got", data))
+
+        bus.subscribe("speed", chain)
+        bus.subscribe("command", plant_command)
+
+        @local.callback
+        def timer():
+            bus.post("speed", b"k", writers["speed"])
+            bus.write_after(writers["truth"], b"k truth")
+            log.append(("timer done", b""))
+
+        timer()
+        assert log == [
+            ("timer done", b""),
+            ("chain got", b"k"),
+            ("plant got", b"k>c"),
+            ("speed", b"k"),
+            ("truth", b"k truth"),
+            ("command", b"k>c"),
+        ]
+        # outside a callback a write that waits for nothing is made at once
+        bus.write_after(writers["truth"], b"now")
+        assert log[-1] == ("truth", b"now")
+    finally:
+        local.install([])
 
 
 def test_a_subscriber_whose_name_no_node_of_the_bus_publishes_is_named():

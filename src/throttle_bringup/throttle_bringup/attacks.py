@@ -1,6 +1,7 @@
 """Attack campaign: what any process on the same ROS domain can try, through the real graph.
 
-``python -m throttle_bringup.attacks [--fast] [--cases NAME ...] [--json F] [--markdown F]``
+``python -m throttle_bringup.attacks [--fast] [--cases NAME ...] [--grouping G] [--json F]
+[--markdown F]``
 
 Every graph case runs the graph in real time (the Fig. 9 scenario, 1 Hz about
 3000 rpm, 5 s; 10 s for the stopped subscriber) with an attacker node on the
@@ -100,9 +101,16 @@ def _wait_for(done, timeout_s: float):
 class Attacker:
     """An rclpy node on the run's domain that sends what an attacker would."""
 
-    def __init__(self, domain: int, names=None, namespace: str = DEFAULT_NAMESPACE):
+    def __init__(
+        self,
+        domain: int,
+        names=None,
+        namespace: str = DEFAULT_NAMESPACE,
+        grouping: str = registry.DEFAULT_GROUPING,
+    ):
         # a process on this machine, discovering as the graph does
         self.names = names  # the run's nodes: whose subscriptions a publisher waits for
+        self.grouping = grouping  # and how they are grouped into processes
         os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
         self.context = rclpy.context.Context()
         rclpy.init(context=self.context, domain_id=domain)
@@ -135,12 +143,12 @@ class Attacker:
             )
             # a message sent before discovery matched the graph's subscribers is lost unseen:
             # wait for every DDS reader the run has on this topic (on a busy machine, seconds;
-            # not the control container's nodes that hear it on their bus), then a moment more:
+            # not a container's nodes that hear it on their bus), then a moment more:
             # each reader matches this writer on its own, and drops what it is sent before it
             # has (a lone future-stamped sample went unseen so)
             need = 1
-            if self.names:  # the campaign's runs take the runner's default grouping
-                groups = registry.process_groups(registry.DEFAULT_GROUPING, self.names)
+            if self.names:
+                groups = registry.process_groups(self.grouping, self.names)
                 need = len(local.dds_subscribers(topic, groups))
             _wait_for(lambda: pub.get_subscription_count() >= need, MATCH_S)
             matched = pub.get_subscription_count()
@@ -641,13 +649,18 @@ def check_untaken(node, topic):
     return check
 
 
-def check_refused_and_trip(node, *words):
-    """The message was refused at ``node`` (counted by reason) and the actuator went safe."""
+def check_refused_and_trip(node, topic, *words):
+    """The message on ``topic`` was refused at ``node`` (counted by reason) and the actuator
+    went safe; where the run's grouping has ``node`` hear ``topic`` on its container's bus (the
+    single grouping's sensors), none was taken at all (:func:`check_untaken`)."""
 
     def check(ev):
-        n = _refused(ev["diag"], node, *words)
+        groups = registry.process_groups(ev["grouping"], ev["names"])
+        if node not in local.dds_subscribers(topic, groups):
+            return check_untaken(node, topic)(ev)
+        n = _refused(ev["diag"], node, topic, *words)
         ok, note = check_trip(ev)
-        return ok and n >= 1, f"{node} refused {n} ({' '.join(words)}); {note}"
+        return ok and n >= 1, f"{node} refused {n} ({' '.join((topic, *words))}); {note}"
 
     return check
 
@@ -977,9 +990,15 @@ def evidence(result, att, case, scenario, times) -> dict:
 
 
 def run_case(
-    case: Case, folder: Path, seconds: float = 5.0, late_allowed: int = 0, realtime: bool = False
+    case: Case,
+    folder: Path,
+    seconds: float = 5.0,
+    late_allowed: int = 0,
+    realtime: bool = False,
+    grouping: str = registry.DEFAULT_GROUPING,
 ) -> dict:
-    """One case: the graph in real time, the attacker beside it; its row.
+    """One case: the graph in real time (its nodes grouped by ``grouping``), the attacker beside
+    it; its row.
 
     ``late_allowed``: commands later than a period the case may see (0 for the
     campaign; the test suite's fast form allows 2 of the run's 417, as it runs
@@ -1013,6 +1032,7 @@ def run_case(
         out=folder,
         domain=domain,
         roles=case.roles,
+        grouping=grouping,
         realtime=realtime,
         extra_params={"engine_plant": {"duration_s": seconds}},
     )
@@ -1030,7 +1050,7 @@ def run_case(
         if len(logs) == len(runner.plan.processes) and all(log_says(p, "real-time:") for p in logs):
             break
         time.sleep(0.02)
-    att = holder["att"] = Attacker(domain, runner.plan.names)
+    att = holder["att"] = Attacker(domain, runner.plan.names, grouping=grouping)
     for node in case.clients:
         att.client(node)
     att.ready.set()
@@ -1056,6 +1076,7 @@ def run_case(
     try:
         ev = evidence(box["r"], att, case, scenario, times)
         ev["late_allowed"] = late_allowed
+        ev["grouping"], ev["names"] = grouping, runner.plan.names
     finally:
         att.close()
     own_ok, note = case.check(ev)
@@ -1216,7 +1237,12 @@ def node_start_typo() -> dict:
 
 
 def run_campaign(
-    names=None, fast=False, out: Path | None = None, progress=True, realtime: bool | None = None
+    names=None,
+    fast=False,
+    out: Path | None = None,
+    progress=True,
+    realtime: bool | None = None,
+    grouping: str = registry.DEFAULT_GROUPING,
 ) -> list[dict]:
     """Every case (or ``names``; ``fast``: the cases marked fast, and the node start check).
 
@@ -1240,6 +1266,7 @@ def run_campaign(
                         seconds=case.seconds,
                         late_allowed=2 if fast else 0,
                         realtime=realtime,
+                        grouping=grouping,
                     ),
                     lambda r: bool(r["pass"]),
                     lambda r, notes: {**r, "observed": "; ".join([*notes, r["observed"]])},
@@ -1280,10 +1307,16 @@ COLUMNS = [
 
 def main(argv=None) -> int:
     """Command line: run the attacks, print the table; exit 1 if any failed."""
-    args = campaign_parser(__doc__.splitlines()[0], "the graph").parse_args(argv)
+    parser = campaign_parser(__doc__.splitlines()[0], "the graph")
+    parser.add_argument(
+        "--grouping", default=registry.DEFAULT_GROUPING, choices=tuple(registry.GROUPINGS)
+    )
+    args = parser.parse_args(argv)
     realtime = chosen_realtime(args)
-    rows = run_campaign(args.cases, args.fast, args.out, realtime=realtime)
+    rows = run_campaign(args.cases, args.fast, args.out, realtime=realtime, grouping=args.grouping)
     heading = f"Graph in real time, realtime option {'on' if realtime else 'off'}."
+    if args.grouping != registry.DEFAULT_GROUPING:
+        heading += f" Grouping {args.grouping}."
     return report_campaign(args, rows, heading, COLUMNS, realtime)
 
 

@@ -436,6 +436,17 @@ def cpu_load(folder, grouping, hogs=2, realtime=False):
     }
 
 
+#: The groupings where the controller's process is not the plant's: in the single grouping
+#: killing the controller's process kills the engine interface (the plant and its driver) too,
+#: and what stands between the engine and an open plate then is the hardware's own watchdog.
+APART = tuple(
+    g
+    for g in registry.GROUPINGS
+    if not any(
+        {"engine_plant", "speed_surface"} <= set(members)
+        for _, members in registry.process_groups(g, registry.node_names())
+    )
+)
 CASES = [
     Case(
         "nan_speed",
@@ -478,12 +489,14 @@ CASES = [
         "SIGKILL speed_surface's process: safe within 3 periods, run fails loudly",
         False,
         kill_node("speed_surface"),
+        groupings=APART,
     ),
     Case(
         "kill_manifold_surface",
         "SIGKILL the actuator's process: driver's limp-home within 3 periods",
         False,
         kill_node("manifold_surface"),
+        groupings=APART,
     ),
     Case(
         "lose_adaptation",

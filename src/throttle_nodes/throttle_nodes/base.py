@@ -431,6 +431,8 @@ class NodeBase:
         the outputs the container's own nodes take go on its bus as well (:mod:`.local`)."""
         self._codecs, self._publishers_by_topic = {}, {}
         self._local_outputs: dict = {}  # topic -> resolved name on the process's bus
+        self._after_bus: set = set()  # outputs written once the bus has delivered the sample
+        bus = local.BUS
         for topic in self.spec.outputs:
             if topic == itf.CLOCK and not self.lockstep:
                 continue
@@ -438,20 +440,26 @@ class NodeBase:
             self._publishers_by_topic[topic] = self.create_publisher(
                 self._codecs[topic].msg_class, topic, itf.writer_qos(topic)
             )
-            if local.BUS.takes(topic, self.NODE):
+            if bus.takes(topic, self.NODE):
                 self._local_outputs[topic] = resolved = self.resolve_topic_name(topic)
-                local.BUS.advertise(resolved)
+                bus.advertise(resolved)
+            elif self.NODE in bus.members and topic != itf.CLOCK and not local.path_takes(topic):
+                self._after_bus.add(topic)
 
     def publish_values(self, topic: str, stamp_ns: int, values: dict):
         """Publish ``values`` on ``topic`` (an output made by :meth:`create_outputs`) as bytes:
         to DDS; a topic the container's nodes take goes to them first (after the present
-        callback), to DDS once the bus has delivered all (:meth:`local.LocalBus.post`)."""
+        callback), to DDS once the bus has delivered all (:meth:`local.LocalBus.post`), and so
+        does, from a node of the bus, a topic no node of the sample's path takes (the plant's
+        ground truth: :meth:`local.LocalBus.write_after`)."""
         data = self._codecs[topic].encode_bytes(stamp_ns, values)
         resolved = self._local_outputs.get(topic)
-        if resolved is None:
-            self._publishers_by_topic[topic].publish(data)
-        else:
+        if resolved is not None:
             local.BUS.post(resolved, data, self._publishers_by_topic[topic])
+        elif topic in self._after_bus:
+            local.BUS.write_after(self._publishers_by_topic[topic], data)
+        else:
+            self._publishers_by_topic[topic].publish(data)
 
     def subscribe_checked(self, topic: str, callback, gate: StampGate | None = None):
         """Subscribe to ``topic``; ``callback(stamp_ns, values)`` gets only messages that pass.
@@ -587,14 +595,18 @@ class NodeBase:
             )
         out.update(self.clock_report())
         out = {"inputs_connected": all(v > 0 for k, v in out.items() if k != "clock.reader"), **out}
-        for topic, pub in getattr(self, "_publishers_by_topic", {}).items():
+        for topic in getattr(self, "_publishers_by_topic", {}):
             if TOPICS[topic].relative or topic == itf.CLOCK:
-                # the container's nodes that take it over the bus have no DDS reader
-                resolved = self._local_outputs.get(topic)
-                on_bus = len(local.BUS.subscribers.get(resolved, ())) if resolved else 0
-                out[f"matched.{topic}"] = pub.get_subscription_count() + on_bus
+                out[f"matched.{topic}"] = self.matched_subscribers(topic)
         out["ready"] = out["inputs_connected"] and self.is_ready()
         return out
+
+    def matched_subscribers(self, topic: str) -> int:
+        """The subscribers the writer of output ``topic`` has matched, and the container's
+        nodes that take it over the bus (they have no DDS reader)."""
+        resolved = self._local_outputs.get(topic)
+        on_bus = len(local.BUS.subscribers.get(resolved, ())) if resolved else 0
+        return self._publishers_by_topic[topic].get_subscription_count() + on_bus
 
     def take_clock(self) -> bool:
         """In lock-step, take this process's clock off its ``/clock`` subscription: from now on

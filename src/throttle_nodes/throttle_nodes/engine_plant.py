@@ -6,7 +6,9 @@ Publishes every sample k (stamp ``t_k``): ``engine/speed``,
 sensors) and ``engine/ground_truth`` (noise-free state, for analysis: no
 controller reads it); in lock-step also ``/clock``, which from the first
 sample on sets its own process's clocks as well, without reading the tick
-back (:meth:`NodeBase.take_clock`).  Subscribes to
+back (:meth:`NodeBase.take_clock`).  In a container with the control chain (the single
+grouping) the samples reach the chain, and its command comes back, over the container's
+bus (:mod:`.local`), and the plant's timers publish as callbacks of the bus.  Subscribes to
 ``throttle/command``, as the throttle body's driver would: a command is taken
 only if its stamp lies within ``[now - timeout, now + tolerance]``, is newer
 than the last one, and is reachable at the stepper's rate
@@ -55,7 +57,7 @@ from throttle_core.processors import EnginePlantCore
 from throttle_core.timing import ERROR, OK, STALE, WARN, LoopStats
 
 from . import interfaces as itf
-from . import realtime
+from . import local, realtime
 from .base import ConfigurationError, NodeBase, transition
 from .process import main as run_main
 
@@ -98,7 +100,8 @@ class EnginePlantNode(NodeBase, LifecycleNode):
         self.lifecycle_state = "unconfigured"
         self._status = (STALE, "not configured")
         self.create_outputs()
-        self.subscribe_checked(itf.COMMAND, self._command_callback)
+        # None: the command comes over the container's bus (the single grouping)
+        self._command_over_bus = self.subscribe_checked(itf.COMMAND, self._command_callback) is None
         self.guard_publishers(itf.COMMAND, self._second_commander)
         self.start_nodes = [n.strip() for n in self.params["start_nodes"].split(",") if n.strip()]
         # lock-step pacing by the recorder (module docstring)
@@ -225,13 +228,14 @@ class EnginePlantNode(NodeBase, LifecycleNode):
                 need = len(registry.publishers(topic, names))
                 if _count(value) < need:
                     missing.append(f"{name}: hears {value} of {need} publishers on {topic}")
-        for topic, pub in self._publishers_by_topic.items():
+        for topic in self._publishers_by_topic:
             need = len(registry.subscribers(topic, names))
             if topic == itf.CLOCK and self.k == 0:
                 # the clocks must hear the first tick; on a resume some are fed (take_clock)
                 need += len(self.clock_readers())
-            if pub.get_subscription_count() < need:
-                missing.append(f"{topic} matched {pub.get_subscription_count()} of {need}")
+            matched = self.matched_subscribers(topic)
+            if matched < need:
+                missing.append(f"{topic} matched {matched} of {need}")
         if self._paced and self._input_subs[itf.PROGRESS].get_publisher_count() < 1:
             missing.append(f"{itf.PROGRESS} not heard")
         return missing
@@ -248,6 +252,7 @@ class EnginePlantNode(NodeBase, LifecycleNode):
             readers.add(report.get("clock.reader", f"node:{name}"))
         return readers
 
+    @local.callback
     def _gate_callback(self):
         missing = self.gate_missing() if self.start_nodes else []
         waited = time.monotonic() - self._waiting_since
@@ -333,8 +338,18 @@ class EnginePlantNode(NodeBase, LifecycleNode):
             self._answered = True
             self.stats.done(self._sample_wall, time.monotonic() - self._sample_wall, stamp)
             if self.lockstep and self.running:
-                self._advance()
+                if self._command_over_bus:
+                    # the bus delivers the command: the next sample from the executor, not
+                    # inside this delivery (and every sample after it inside the one before)
+                    self.executor.create_task(self._advance_over_bus)
+                else:
+                    self._advance()
             realtime.IDLE()
+
+    @local.callback
+    def _advance_over_bus(self):
+        if self.running:
+            self._advance()
 
     def _advance(self):
         """Integrate one period with the driver's command; the next sample or the end."""
@@ -402,6 +417,7 @@ class EnginePlantNode(NodeBase, LifecycleNode):
     def _finish(self):
         self.finished = True
 
+    @local.callback
     def _lockstep_watchdog(self):
         if not (self.lockstep and self.running):
             return
@@ -428,6 +444,7 @@ class EnginePlantNode(NodeBase, LifecycleNode):
             )
             self._advance()
 
+    @local.callback
     def _realtime_callback(self):
         if not self.running:
             return

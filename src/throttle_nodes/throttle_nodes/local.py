@@ -24,34 +24,46 @@ A subscriber of a local topic has no DDS reader for it, so no other process's me
 that topic is ever taken: a second publisher there is seen in the graph's publisher count
 (the node's publisher guard, ten times a second) and its messages are never used.
 
-Only the control chain's roles take part (:data:`ROLES`): a plant in the container (the
-single grouping) keeps DDS, so its timer and its command callback never run a sample of the
-chain inside them.
+The sample's path takes part (:data:`ROLES`): the control chain and, in the single grouping,
+the plant, whose sensor samples then reach the chain and whose command comes back without DDS.
+The plant's timers publish as callbacks (:func:`callback`), so the chain never runs inside
+the plant's own sample, and in lock-step the plant takes the next sample from the executor,
+not from inside the delivery of the command (``engine_plant``).  A path node's outputs that
+no node of the path takes (the plant's ground truth and air flow) are written to DDS after
+the bus's deliveries too (:meth:`LocalBus.write_after`): the recorder gets them after the
+command.
 """
 
 from __future__ import annotations
 
+import functools
 from collections import deque
 
 from throttle_core import registry
 from throttle_core.registry import NODES
 
-#: Roles whose nodes deliver to each other in one process: the control chain's.
-ROLES = registry.CHAIN_ROLES
+#: Roles whose nodes deliver to each other in one process: the sample's path (the plant and
+#: the control chain).
+ROLES = registry.PATH_ROLES
 
 
 def chain_members(names) -> list[str]:
-    """The nodes of ``names`` that the bus serves (:data:`ROLES`)."""
+    """The nodes of ``names`` that the bus serves (:data:`ROLES`: the path's)."""
     return [n for n in names if NODES[n].role in ROLES]
 
 
 def local_topics(names) -> frozenset:
     """Topics that one of ``names`` (nodes of one process, :data:`ROLES` only) publishes and
-    another subscribes to."""
+    another subscribes to (not the recorder's pacing)."""
     chain = [NODES[n] for n in chain_members(names)]
     published = {t for spec in chain for t in spec.outputs}
     wanted = {i.topic for spec in chain for i in spec.inputs if i.kind != "pacing"}
     return frozenset(published & wanted) if len(chain) > 1 else frozenset()
+
+
+def path_takes(topic: str) -> bool:
+    """Whether a node of the sample's path (:data:`ROLES`) subscribes to ``topic``."""
+    return any(NODES[n].role in ROLES for n in registry.subscribers(topic) if n in NODES)
 
 
 def dds_subscribers(topic: str, groups) -> list[str]:
@@ -106,6 +118,13 @@ class LocalBus:
         if self._depth == 0:
             self._drain()
 
+    def write_after(self, publisher, data: bytes):
+        """``publisher.publish(data)`` once nothing is left to deliver (at once outside a
+        callback): a write no node of the bus waits for, kept off the sample's path."""
+        self._later.append((publisher, data))
+        if self._depth == 0:
+            self._drain()
+
     def enter(self):
         """A subscription callback of the process starts (a message from DDS)."""
         self._depth += 1
@@ -129,6 +148,22 @@ class LocalBus:
             while self._later:
                 publisher, data = self._later.popleft()
                 publisher.publish(data)
+
+
+def callback(method):
+    """``method`` run as a callback of the process (a timer's, a task's): what it publishes on
+    the bus is delivered once it returns, not inside it."""
+
+    @functools.wraps(method)
+    def wrapper(*args, **kwargs):
+        bus = BUS
+        bus.enter()
+        try:
+            return method(*args, **kwargs)
+        finally:
+            bus.leave()
+
+    return wrapper
 
 
 #: The process's bus: no local topics until a container sets one (:func:`install`).
