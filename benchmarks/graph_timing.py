@@ -116,8 +116,9 @@ MODES = {"off": "off", "on": "on", "background": "off, background"}
 
 def without_ipc(ipc: bool) -> dict:
     """Parameters that take the container's nodes off its bus: ``use_intra_process_comms``
-    false for every node of the chain (the nodes the bus serves, ``local.ROLES``; the plant
-    is never on it, the recorder and the manager do not declare the parameter)."""
+    false for every node of the sample's path (the nodes the bus serves, ``local.ROLES``: the
+    chain, and the plant where it shares their process; the recorder and the manager do not
+    declare the parameter)."""
     if ipc:
         return {}
     return {

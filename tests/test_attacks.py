@@ -39,6 +39,29 @@ def test_fast_attacks_pass(tmp_path):
     assert late <= 2  # of 417 samples: the campaign itself (make attacks) asks for 0
 
 
+def test_the_plant_on_the_bus_never_reads_a_second_commander(tmp_path):
+    """The single grouping, where the plant takes the command, and the chain the sensors, on
+    the container's bus: an attacker's wide-open commands are never read by the driver, its
+    publisher guard (the graph's count, ten times a second) latches limp-home and the actuator
+    trips; a sensor sample stamped +1 h from a second publisher is not even taken (none
+    refused), and the guard's count sends the actuator safe."""
+    rows = run_campaign(
+        ["second_command_publisher", "future_sensor_sample"],
+        out=tmp_path,
+        progress=False,
+        grouping="single",
+    )
+    skip_if_the_host_stole(rows)
+    failed = [(r["case"], r["observed"]) for r in rows if not r["pass"]]
+    assert not failed, failed
+    for row in rows:
+        assert "plate beyond the controller by 0.00 deg" in row["observed"], row
+    assert "actuator tripped + driver limp-home" in rows[0]["observed"]
+    assert "2 publishers on throttle/command" in rows[0]["observed"]
+    assert "sensor_filters took none of them (0 refused)" in rows[1]["observed"]
+    assert "the second publisher reported; actuator tripped" in rows[1]["observed"]
+
+
 def test_what_the_attacker_never_matched_is_named(monkeypatch):
     """A parameter client that never matched its node's service, and a publisher that never
     matched the topic's DDS readers (here: no graph on the domain), are listed in

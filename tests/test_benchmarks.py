@@ -207,9 +207,10 @@ def test_the_cpu_bound_of_a_lock_step_loop():
 
 
 def test_the_runs_without_the_bus_set_only_parameters_the_nodes_declare():
-    """``--ipc off``: ``use_intra_process_comms`` false for every node of the chain (each of
-    them then keeps DDS), and only for nodes whose schema declares it: a parameter the recorder
-    does not know stops it at start with no bag (an unknown key is a configuration error)."""
+    """``--ipc off``: ``use_intra_process_comms`` false for every node of the sample's path
+    (the plant and the chain; each of them then keeps DDS), and only for nodes whose schema
+    declares it: a parameter the recorder does not know stops it at start with no bag (an
+    unknown key is a configuration error)."""
     from throttle_core import registry
     from throttle_nodes.local import ROLES
 
@@ -217,7 +218,8 @@ def test_the_runs_without_the_bus_set_only_parameters_the_nodes_declare():
     assert timing.without_ipc(True) == {}
     off = timing.without_ipc(False)
     chain = {n for n, spec in registry.NODES.items() if spec.role in ROLES}
-    assert set(off) == chain and not {"recorder", "lifecycle_manager", "engine_plant"} & chain
+    assert set(off) == chain and "engine_plant" in chain
+    assert not {"recorder", "lifecycle_manager"} & chain
     for name, values in off.items():
         declared = {p.name for p in registry.NODES[name].schema.params}
         assert set(values) <= declared, name
