@@ -76,10 +76,11 @@ timing-idle: install/.built
 	$(WITH_ENV) python benchmarks/graph_timing.py --seconds 30 --groupings control,single \
 	    --realtime on --load idle,poll --repeats 3 --no-lockstep --out results/timing_idle
 
-## Ten minutes of the default grouping in real time, idle, no realtime option (results/timing_10min).
+## Ten minutes in real time, idle, no realtime option: the default grouping, then the single one
+## (results/timing_10min).
 timing-long: install/.built
-	$(WITH_ENV) python benchmarks/graph_timing.py --seconds 600 --groupings control --realtime off \
-	    --load idle --no-lockstep --out results/timing_10min
+	$(WITH_ENV) python benchmarks/graph_timing.py --seconds 600 --groupings control,single \
+	    --realtime off --load idle --no-lockstep --out results/timing_10min
 
 ## The default real-time graph against the same with the recorder and the lifecycle manager in
 ## the background (config/modes/background.yaml), alternating, idle and busy
