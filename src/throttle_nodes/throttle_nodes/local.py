@@ -63,7 +63,7 @@ def local_topics(names) -> frozenset:
 
 def path_takes(topic: str) -> bool:
     """Whether a node of the sample's path (:data:`ROLES`) subscribes to ``topic``."""
-    return any(NODES[n].role in ROLES for n in registry.subscribers(topic) if n in NODES)
+    return any(NODES[n].role in ROLES for n in registry.subscribers(topic))
 
 
 def dds_subscribers(topic: str, groups) -> list[str]:
@@ -114,8 +114,8 @@ class LocalBus:
         for on_bytes in self.subscribers.get(resolved, ()):
             self._queue.append((on_bytes, data))
         if publisher is not None:
-            self._later.append((publisher, data))
-        if self._depth == 0:
+            self.write_after(publisher, data)
+        elif self._depth == 0:
             self._drain()
 
     def write_after(self, publisher, data: bytes):
