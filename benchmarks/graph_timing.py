@@ -27,7 +27,10 @@ own figures (its final ``/diagnostics``, over the whole run) and the bag:
   that another process holds);
 * the CPU time the hypervisor took from the machine during the run (the
   kernel's steal time, the most of any CPU): a host that stops a virtual CPU
-  stops whatever runs on it;
+  stops whatever runs on it; and, read every 20 ms, when: how many of the
+  late commands (those the plant's diagnostics listed by stamp) had a CPU
+  stalled by the host in the two periods up to their deadline, against how
+  much of the run such stalls cover (:func:`host_stalls`);
 * lock-step: simulated seconds per wall second of the whole run and of the
   sample loop (first sample to last, from the stamps of the plant's log); the
   CPU time of every process from the first sample on, per sample, and the
@@ -52,7 +55,7 @@ from pathlib import Path
 
 import numpy as np
 
-from throttle_bags.analysis import diagnostics_summary, outcome
+from throttle_bags.analysis import diagnostics_summary, late_samples, outcome
 from throttle_bags.reader import aligned, read_bag
 from throttle_bringup.run import GraphRunner, HostSteal
 from throttle_core import registry
@@ -128,6 +131,35 @@ def without_ipc(ipc: bool) -> dict:
     }
 
 
+#: Each late command is set beside the host's stalls: in the :data:`HOST_WINDOW_S` up to its
+#: deadline (its sample's stamp and one period: the sample's own period and the one before it,
+#: whose work can still be queued), did one CPU lose more than a clock tick (10 ms, most of a
+#: period) to the hypervisor for certain (``/proc/stat``'s counter, in whole ticks, up by two or
+#: more)?  Read every :data:`HOST_EVERY_S`, the window is known to within that on each side.
+#: The same question of every sample says how much of the run such windows cover: the share of
+#: the late commands that would fall in them by chance.
+HOST_WINDOW_S = 2 * H
+HOST_STALL_MS = 2 * 1000.0 / os.sysconf("SC_CLK_TCK")
+#: How often the host's counters are read during a real-time run [s] (HostSteal's timeline).
+HOST_EVERY_S = 0.02
+
+
+def host_stalls(host, late_s, sample_s, period_s: float = H) -> dict:
+    """Of the late commands (their samples' stamps ``late_s`` [s], wall clock), how many came in
+    a host stall (:data:`HOST_WINDOW_S`), and the share of all samples (``sample_s``) whose
+    window held one [%]."""
+
+    def stalled(t: float) -> bool:
+        return host.most_between(t + period_s - HOST_WINDOW_S, t + period_s) >= HOST_STALL_MS
+
+    covered = sum(map(stalled, sample_s))
+    return {
+        "late_listed": len(late_s),
+        "late_in_host_stall": sum(map(stalled, late_s)),
+        "samples_in_host_stall_pct": 100.0 * covered / len(sample_s) if len(sample_s) else nan,
+    }
+
+
 def realtime_run(grouping, mode, load, seconds, folder, ipc=True) -> dict:
     """One real-time run (``mode`` of :data:`MODES`; ``ipc``: the container's bus); its figures."""
     runner = GraphRunner(
@@ -142,11 +174,13 @@ def realtime_run(grouping, mode, load, seconds, folder, ipc=True) -> dict:
         extra_files=[config_dir() / "modes" / "background.yaml"] if mode == "background" else (),
     )
     with Load(*LOADS[load]):
-        host = HostSteal()
+        host = HostSteal(every_s=HOST_EVERY_S)
         result = runner.run(timeout_s=seconds + 120)
+        host.stop()
         stolen = host.most_ms(nan)
     data = read_bag(result.bag)
     stamps = data["engine/ground_truth"].stamp_ns
+    _late, late_s = late_samples(data["/diagnostics"].statuses if "/diagnostics" in data else [])
     gaps = np.diff(stamps) * 1e-9
     plant = diagnostics_summary(data).get("engine_plant", {})
     health = outcome(aligned(data), "sliding")
@@ -182,6 +216,7 @@ def realtime_run(grouping, mode, load, seconds, folder, ipc=True) -> dict:
         "cpu_wait_ms_per_sample": waits,
         "path_wait_ms_per_sample": sum(waits.get(name, nan) for name in path),
         "host_steal_ms": stolen,
+        **host_stalls(host, late_s, stamps * 1e-9),
         "realtime_applied": _realtime_report(data),
     }
 
@@ -289,6 +324,25 @@ def markdown(results) -> str:
             ]
         )
     lines.append(markdown_table(heads, cells))
+    stalls = [r for r in results["runs"] if "late_in_host_stall" in r]  # each run
+    if any(r["late"] for r in stalls):
+        lines += [
+            "",
+            f"Each run's late commands beside the host's stalls (a CPU losing more than "
+            f"{HOST_STALL_MS / 2:g} ms to the hypervisor in the {HOST_WINDOW_S * 1e3:g} ms up "
+            "to a command's deadline), and how much of the run such stalls cover:",
+            "",
+            markdown_table(
+                ["grouping", *ipc_head, "realtime", "load", "late", "listed by stamp"]
+                + ["in a host stall", "samples in a host stall [%]"],
+                [
+                    [r["grouping"], *ipc(r), r["realtime"], r["load"], f"{r['late']:g}"]
+                    + [f"{r['late_listed']:g}", f"{r['late_in_host_stall']:g}"]
+                    + [f"{r['samples_in_host_stall_pct']:.1f}"]
+                    for r in stalls
+                ],
+            ),
+        ]
     if results["repeats"] > 1:
         lines += ["", "Each run, latency median / p99 [ms]:", ""]
         each: dict = {}

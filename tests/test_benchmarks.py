@@ -1,6 +1,7 @@
 """The benchmark command on a tiny configuration: its numbers are the physics', not just numbers."""
 
 import json
+import math
 import os
 import subprocess
 import sys
@@ -295,3 +296,62 @@ def test_the_hosts_time_is_read_per_cpu_and_only_grows():
     assert all(b >= a >= 0 for a, b in zip(first, second))
     tick_ms = 1000 / os.sysconf("SC_CLK_TCK")
     assert all(v % tick_ms == 0 for v in first)
+
+
+def _timeline(reads):
+    """A HostSteal whose timeline is ``reads``: the counters [ms per CPU] read every 20 ms from
+    t = 0, as its thread would have (no thread, no /proc)."""
+    from throttle_bringup.run import HostSteal
+
+    host = HostSteal()
+    host.times = [0.02 * k for k in range(len(reads))]
+    host.reads = [list(r) for r in reads]
+    return host
+
+
+def test_a_host_stall_is_known_from_the_reads_around_a_window():
+    """Reads at 0, 20, 40 and 60 ms of two CPUs' counters (0, 0), (0, 10), (0, 30), (10, 30).
+    From 10 to 30 ms the window runs from the read at 0 to the read at 40: the second CPU lost
+    30 ms, the most of either.  From 45 to 50 ms: the reads at 40 and 60, the first CPU's 10.
+    A window before the first read or after the last has no answer (NaN)."""
+    host = _timeline([(0, 0), (0, 10), (0, 30), (10, 30)])
+    assert host.most_between(0.01, 0.03) == 30
+    assert host.most_between(0.045, 0.05) == 10
+    assert math.isnan(host.most_between(-1.0, 0.01)) and math.isnan(host.most_between(0.05, 0.07))
+
+
+def test_late_commands_are_set_beside_the_host_stalls():
+    """Reads every 20 ms over 1 s; the second CPU's counter goes up 30 ms between the reads at
+    500 and 520 ms (more than one 10 ms tick for certain: a stall), the first CPU's 10 ms (one
+    tick: maybe a sliver) between 300 and 320 ms.  A sample at t asks about the two periods up
+    to its deadline, t - 12 ms to t + 12 ms, widened to the reads around them: it meets the
+    stall when the read at or before t - 12 ms is at most 500 ms (t < 532 ms) and the read at
+    or after t + 12 ms is at least 520 ms (t > 488 ms).  Samples every 12 ms from 105 ms: 67 of
+    them up to 897 ms, and 489, 501, 513 and 525 ms meet it: 4 of 67, 5.97 %.  Late commands
+    at 301 ms (beside the one tick only) and 501 ms: one in a stall."""
+    timing = _graph_timing()
+    if timing.HOST_STALL_MS != 20.0:
+        pytest.skip("the counter's tick is not 10 ms on this machine")
+    reads = []
+    for k in range(51):
+        t = 0.02 * k
+        reads.append((10 if t > 0.31 else 0, 30 if t > 0.51 else 0))
+    host = _timeline(reads)
+    samples = [0.105 + 0.012 * k for k in range(67)]
+    got = timing.host_stalls(host, [0.301, 0.501], samples)
+    assert got["late_listed"] == 2 and got["late_in_host_stall"] == 1
+    assert got["samples_in_host_stall_pct"] == pytest.approx(100 * 4 / 67)
+
+
+def test_the_late_samples_are_gathered_from_every_status():
+    """Each status of the plant lists only its newest late samples: two statuses listing 1, 2
+    and 2, 3, 4 s, the last counting 5 late, give 5 late and the four stamps 1-4 s (the fifth
+    fell out of a list); another node's list is not the plant's."""
+    from throttle_bags.analysis import late_samples
+
+    statuses = [
+        (1.5, "/throttle/engine_plant", 0, "running", {"late": "2", "late_stamps": "1.0 2.0"}),
+        (2.5, "/throttle/manifold_surface", 0, "ok", {"late": "9", "late_stamps": "9.0"}),
+        (4.5, "/throttle/engine_plant", 0, "running", {"late": "5", "late_stamps": "2.0 3.0 4.0"}),
+    ]
+    assert late_samples(statuses) == (5, [1.0, 2.0, 3.0, 4.0])

@@ -172,6 +172,26 @@ def diagnostics_summary(data: dict) -> dict:
     return out
 
 
+def late_statuses(statuses, node: str = "engine_plant"):
+    """``(stamp_s, values)`` of each of the node's diagnostic statuses that counts late samples
+    (its :class:`LoopStats` figures: ``late``, and ``late_stamps``, the newest late samples'
+    stamps in seconds, oldest first), in the bag's order."""
+    for stamp_s, name, _level, _message, values in statuses:
+        if name.rsplit("/", 1)[-1] == node and "late" in values:
+            yield stamp_s, values
+
+
+def late_samples(statuses, node: str = "engine_plant") -> tuple[int, list[float]]:
+    """The node's count of late samples over the run (its largest), and the stamps [s] of all
+    those its statuses listed: each lists only the newest ``LoopStats.LATE_LISTED``, so a second
+    with more late samples than that leaves some out (the count says how many)."""
+    total, stamps = 0, set()
+    for _stamp_s, values in late_statuses(statuses, node):
+        total = max(total, int(float(values["late"])))
+        stamps.update(float(t) for t in values.get("late_stamps", "").split())
+    return total, sorted(stamps)
+
+
 COLUMNS = [
     ("source", "run"),
     ("scenario", "scenario"),

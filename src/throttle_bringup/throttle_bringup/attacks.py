@@ -53,7 +53,7 @@ from rcl_interfaces.msg import Parameter as ParameterMsg, ParameterType, Paramet
 from rcl_interfaces.srv import SetParameters
 from rclpy.executors import SingleThreadedExecutor
 
-from throttle_bags.analysis import diagnostics_summary, longest_run
+from throttle_bags.analysis import diagnostics_summary, late_statuses, longest_run
 from throttle_bags.reader import aligned, read_bag
 from throttle_core.config import load_scenario
 from throttle_core.processors import SpeedReferenceCore
@@ -459,10 +459,9 @@ def late_listed(statuses, node: str = "engine_plant") -> tuple[int, list[float] 
     as listed there (``late_stamps``: the last ``LoopStats.LATE_LISTED``, oldest first;
     None where the status has no list)."""
     newest = None
-    for _stamp_s, name, _level, _message, values in statuses:  # stamps in s, values as text
-        if name.rsplit("/", 1)[-1] == node and "late" in values:
-            if newest is None or int(float(values["late"])) >= int(float(newest["late"])):
-                newest = values
+    for _stamp_s, values in late_statuses(statuses, node):  # values as text
+        if newest is None or int(float(values["late"])) >= int(float(newest["late"])):
+            newest = values
     if newest is None:
         return 0, []
     total = int(float(newest["late"]))
@@ -485,8 +484,8 @@ def late_before(statuses, before_ns: int, node: str = "engine_plant") -> int:
     total, listed = late_listed(statuses, node)
     if listed is None:
         count = 0
-        for stamp_s, name, _level, _message, values in statuses:
-            if name.rsplit("/", 1)[-1] == node and stamp_s < before_ns * 1e-9 and "late" in values:
+        for stamp_s, values in late_statuses(statuses, node):
+            if stamp_s < before_ns * 1e-9:
                 count = int(float(values["late"]))
         return count
     before = sum(t < before_ns * 1e-9 for t in listed)

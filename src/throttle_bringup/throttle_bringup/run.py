@@ -29,6 +29,7 @@ tripped, the engine stalled or samples were lost; the reasons are printed).
 from __future__ import annotations
 
 import argparse
+import bisect
 import math
 import os
 import re
@@ -136,15 +137,55 @@ def steal_ms() -> list[float]:
 
 
 class HostSteal:
-    """What the hypervisor takes of this machine's CPUs from now on (:func:`steal_ms`)."""
+    """What the hypervisor takes of this machine's CPUs from now on (:func:`steal_ms`).
 
-    def __init__(self):
+    With ``every_s``, also when: a thread reads the counters that often, on the wall clock (a
+    real-time run's stamps), until :meth:`stop`; :meth:`most_between` then says what any one
+    CPU lost in a window (``/proc/stat`` counts whole ticks, so a loss is known to within a
+    tick, and a window to within ``every_s`` on each side).  A read costs about 70 us of CPU
+    here: at 50 a second a third of a per cent of one CPU, in the process that runs it.
+    """
+
+    def __init__(self, every_s: float | None = None):
         self._before = steal_ms()
+        self.times: list[float] = []  # wall-clock time of each read [s]
+        self.reads: list[list[float]] = []  # steal_ms() at each
+        self._stop = threading.Event()
+        self._thread = None
+        if every_s is not None and self._before:
+            self._record()
+            self._thread = threading.Thread(target=self._sample, args=(every_s,), daemon=True)
+            self._thread.start()
+
+    def _record(self):
+        self.reads.append(steal_ms())
+        self.times.append(time.time())
+
+    def _sample(self, every_s: float):
+        while not self._stop.wait(every_s):
+            self._record()
+
+    def stop(self):
+        """End the timeline (one last read)."""
+        if self._thread is not None:
+            self._stop.set()
+            self._thread.join()
+            self._thread = None
+            self._record()
 
     def most_ms(self, default: float = 0.0) -> float:
         """The most time any one CPU was taken away so far [ms]; ``default`` where the machine
         does not say."""
         return max((b - a for a, b in zip(self._before, steal_ms())), default=default)
+
+    def most_between(self, start_s: float, end_s: float) -> float:
+        """The most time any one CPU was taken away from the last read at or before ``start_s``
+        to the first at or after ``end_s`` (wall clock) [ms]; NaN outside the timeline."""
+        first = bisect.bisect_right(self.times, start_s) - 1
+        last = bisect.bisect_left(self.times, end_s)
+        if first < 0 or last >= len(self.times):
+            return float("nan")
+        return max(b - a for a, b in zip(self.reads[first], self.reads[last]))
 
 
 def fresh_folder(folder: Path) -> Path:
