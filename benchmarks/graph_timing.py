@@ -147,7 +147,13 @@ HOST_EVERY_S = 0.02
 def host_stalls(host, late_s, sample_s, period_s: float = H) -> dict:
     """Of the late commands (their samples' stamps ``late_s`` [s], wall clock), how many came in
     a host stall (:data:`HOST_WINDOW_S`), and the share of all samples (``sample_s``) whose
-    window held one [%]."""
+    window held one [%]; NaN where the machine keeps no steal counters (no timeline)."""
+    if not host.times:
+        return {
+            "late_listed": len(late_s),
+            "late_in_host_stall": nan,
+            "samples_in_host_stall_pct": nan,
+        }
 
     def stalled(t: float) -> bool:
         return host.most_between(t + period_s - HOST_WINDOW_S, t + period_s) >= HOST_STALL_MS

@@ -355,3 +355,15 @@ def test_the_late_samples_are_gathered_from_every_status():
         (4.5, "/throttle/engine_plant", 0, "running", {"late": "5", "late_stamps": "2.0 3.0 4.0"}),
     ]
     assert late_samples(statuses) == (5, [1.0, 2.0, 3.0, 4.0])
+
+
+def test_no_steal_counters_no_stall_count():
+    """A machine without steal counters has no timeline: the late commands are not set beside
+    stalls nobody could see (NaN, not 0 in a stall)."""
+    from throttle_bringup.run import HostSteal
+
+    host = HostSteal()
+    host.times, host.reads = [], []
+    got = _graph_timing().host_stalls(host, [1.0, 2.0], [1.0, 1.5, 2.0])
+    assert got["late_listed"] == 2
+    assert math.isnan(got["late_in_host_stall"]) and math.isnan(got["samples_in_host_stall_pct"])
