@@ -330,13 +330,14 @@ def markdown(results) -> str:
             ]
         )
     lines.append(markdown_table(heads, cells))
-    stalls = [r for r in results["runs"] if "late_in_host_stall" in r]  # each run
-    if any(r["late"] for r in stalls):
+    stalls = [r for r in results["runs"] if r.get("late") and "late_in_host_stall" in r]
+    if stalls:
         lines += [
             "",
-            f"Each run's late commands beside the host's stalls (a CPU losing more than "
-            f"{HOST_STALL_MS / 2:g} ms to the hypervisor in the {HOST_WINDOW_S * 1e3:g} ms up "
-            "to a command's deadline), and how much of the run such stalls cover:",
+            "The late commands of each run that had one, beside the host's stalls (a CPU "
+            f"losing more than {HOST_STALL_MS / 2:g} ms to the hypervisor in the "
+            f"{HOST_WINDOW_S * 1e3:g} ms up to a command's deadline), and how much of the run "
+            "such stalls cover:",
             "",
             markdown_table(
                 ["grouping", *ipc_head, "realtime", "load", "late", "listed by stamp"]

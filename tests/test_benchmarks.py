@@ -367,3 +367,27 @@ def test_no_steal_counters_no_stall_count():
     got = _graph_timing().host_stalls(host, [1.0, 2.0], [1.0, 1.5, 2.0])
     assert got["late_listed"] == 2
     assert math.isnan(got["late_in_host_stall"]) and math.isnan(got["samples_in_host_stall_pct"])
+
+
+def test_the_stall_table_lists_each_run_with_a_late_command():
+    """Three runs of one row: 2 late (1 in a stall, 3.0 % of the samples in one), none late,
+    and 1 late (none in a stall, 0.5 %).  The stall table lists the two runs with a late
+    command, each as measured (not the row's median), and not the run without one."""
+    timing = _graph_timing()
+    base = dict(grouping="control", realtime="on", load="idle", samples=2500, late_listed=0)
+    runs = [
+        {**base, "late": 2, "late_listed": 2, "late_in_host_stall": 1},
+        {**base, "late": 0, "late_in_host_stall": 0},
+        {**base, "late": 1, "late_listed": 1, "late_in_host_stall": 0},
+    ]
+    runs[0]["samples_in_host_stall_pct"] = 3.0
+    runs[1]["samples_in_host_stall_pct"] = 0.0
+    runs[2]["samples_in_host_stall_pct"] = 0.5
+    text = timing.markdown(
+        {"seconds": 30.0, "repeats": 1, "realtime": [], "lockstep": [], "runs": runs}
+    )
+    rows = [li for li in text.splitlines() if li.startswith("| control")]
+    assert rows == [
+        "| control | on | idle | 2 | 2 | 1 | 3.0 |",
+        "| control | on | idle | 1 | 1 | 0 | 0.5 |",
+    ]
