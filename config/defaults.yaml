@@ -16,7 +16,7 @@
       future_tolerance_periods: 1.0  # A message stamped more than this many periods ahead of the receiver's clock is refused
     realtime:
       priority: 0  # SCHED_FIFO priority of the node's process (1-98); 0 leaves the default scheduler (the realtime option is off)
-      cpus: ""  # CPUs to pin the process to, comma-separated (e.g. '1'); empty: no pinning
+      cpus: ""  # CPUs to pin the process to, comma-separated (e.g. '1'), with a realtime.priority or without one; empty: no pinning
       lock_memory: true  # With a priority set: lock the process's memory (mlockall) and prefault a heap reserve that is kept (no trim, no mmap), so no page fault stalls the sample path
       background: false  # Run the node's process under SCHED_BATCH at nice 10 (no privilege needed), for a process off the sample's path: its wake-ups then do not preempt the plant or the control chain. config/modes/background.yaml sets it for the recorder and the lifecycle manager; a process hosting a node without it, or with a realtime.priority, is left on its scheduler (README, Timing)
     dds:

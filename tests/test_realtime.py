@@ -239,20 +239,25 @@ print(json.dumps(seen))
 """
 
 
+def _in_a_process(code: str, arg: str) -> dict:
+    """What ``code`` (given ``arg``) prints as JSON, run in a fresh Python process."""
+    out = subprocess.run(
+        [sys.executable, "-c", code, arg],
+        capture_output=True,
+        text=True,
+        check=True,
+        env={**os.environ, "FASTDDS_BUILTIN_TRANSPORTS": "UDPv4"},
+    )
+    return json.loads(out.stdout)
+
+
 @pytest.mark.parametrize("background", ["on", "off"])
 def test_a_background_process_and_the_threads_it_starts_run_batch_at_nice_10(background):
     """``realtime.background`` (sched(7)): SCHED_BATCH, so the process's wake-ups do not
     preempt a running thread, and nice 10, a CFS weight of 110 against a default thread's
     1024.  Applied before the process starts a thread, so a thread started later (rclpy's and
     DDS's) inherits both; without it the process stays SCHED_OTHER at the nice it was given."""
-    out = subprocess.run(
-        [sys.executable, "-c", _BACKGROUND, background],
-        capture_output=True,
-        text=True,
-        check=True,
-        env={**os.environ, "FASTDDS_BUILTIN_TRANSPORTS": "UDPv4"},
-    )
-    seen = json.loads(out.stdout)
+    seen = _in_a_process(_BACKGROUND, background)
     inherited = os.getpriority(os.PRIO_PROCESS, 0)
     if background == "on":
         want = [os.SCHED_BATCH, max(inherited, realtime.BACKGROUND_NICE)]
@@ -261,6 +266,31 @@ def test_a_background_process_and_the_threads_it_starts_run_batch_at_nice_10(bac
         want = [os.SCHED_OTHER, inherited]
         assert seen["said"] == ""
     assert seen["main"] == seen["thread"] == want, seen
+
+
+_PIN = """
+import json, os, sys
+from throttle_nodes import realtime
+said = realtime.apply(0, cpus=sys.argv[1])
+print(json.dumps({"said": said.get("cpus", ""), "cpus": sorted(os.sched_getaffinity(0))}))
+"""
+
+
+def test_a_process_without_a_priority_is_pinned_where_asked():
+    """``realtime.cpus`` without a priority pins the process (sched_setaffinity needs no
+    privilege), and says so; a CPU the process may not use is refused with the reason, the
+    affinity left as it was.  Each in a process of its own, as a node process applies it."""
+    have = sorted(os.sched_getaffinity(0))
+    last = have[-1]
+    got = _in_a_process(_PIN, str(last))
+    if len(have) >= 2:
+        assert got == {"said": f"pinned to [{last}]", "cpus": [last]}
+    else:
+        assert got["said"].startswith("not applied") and got["cpus"] == have
+    missing = max(have) + 1 + os.cpu_count()
+    got = _in_a_process(_PIN, str(missing))
+    assert got["said"] == f"not applied: asked for [{missing}], the machine has {have}"
+    assert got["cpus"] == have
 
 
 def test_only_a_process_of_background_nodes_goes_to_the_background(tmp_path):

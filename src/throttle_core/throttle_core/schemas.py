@@ -182,7 +182,8 @@ RT_PRIORITY = Param(
 RT_CPUS = Param(
     "realtime.cpus",
     "",
-    "CPUs to pin the process to, comma-separated (e.g. '1'); empty: no pinning",
+    "CPUs to pin the process to, comma-separated (e.g. '1'), with a realtime.priority or "
+    "without one; empty: no pinning",
     read_only=True,
 )
 RT_LOCK = Param(

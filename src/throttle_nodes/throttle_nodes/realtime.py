@@ -26,6 +26,8 @@ privilege needed): ``config/modes/background.yaml`` sets it for the recorder
 and the lifecycle manager, so their wake-ups wait for the plant and the chain
 instead of preempting them (opt-in: measured side by side, its effect was
 within the host's spread; README, Timing).
+``realtime.cpus`` pins a process with a priority or without one (affinity needs
+no privilege).
 
 Every step reports what it did or why it could not (not root, no RT budget,
 fewer CPUs than asked): :func:`apply` returns the lines, the nodes log them and
@@ -110,6 +112,21 @@ def choose_transport(shared_memory: bool) -> str:
     return f"left as ROS_AUTOMATIC_DISCOVERY_RANGE={reach} has it"
 
 
+def pin(cpus: str, report: dict) -> None:
+    """Pin this process to ``cpus`` (``realtime.cpus``; no privilege needed), into ``report``."""
+    wanted = _cpus(cpus)
+    if not wanted:
+        return
+    available = os.sched_getaffinity(0)
+    if not wanted <= available or len(available) < 2:
+        report["cpus"] = (
+            f"not applied: asked for {sorted(wanted)}, the machine has {sorted(available)}"
+        )
+    else:
+        os.sched_setaffinity(0, wanted)
+        report["cpus"] = f"pinned to {sorted(wanted)}"
+
+
 def apply(
     priority: int,
     cpus: str = RT_CPUS.default,
@@ -128,6 +145,7 @@ def apply(
         report["realtime"] = "off (realtime.priority 0)"
         if background:
             report["scheduler"] = run_in_background()
+        pin(cpus, report)
         if udp:
             report["transport"] = choose_transport(False)
         return report
@@ -142,16 +160,7 @@ def apply(
             f"not applied: {exc.strerror} (is there an RT budget, "
             "/proc/sys/kernel/sched_rt_runtime_us?)"
         )
-    wanted = _cpus(cpus)
-    if wanted:
-        available = os.sched_getaffinity(0)
-        if not wanted <= available or len(available) < 2:
-            report["cpus"] = (
-                f"not applied: asked for {sorted(wanted)}, the machine has {sorted(available)}"
-            )
-        else:
-            os.sched_setaffinity(0, wanted)
-            report["cpus"] = f"pinned to {sorted(wanted)}"
+    pin(cpus, report)
     if lock_memory:
         report["memory"] = lock(HEAP_RESERVE_MB)[1]
     report["transport"] = choose_transport(not udp)
