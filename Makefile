@@ -11,7 +11,7 @@ WITH_ENV := . $(VENV)/bin/activate && . install/setup.sh &&
 SOURCES := $(shell find src -name '*.py' -o -name 'package.xml' -o -name 'setup.cfg' 2>/dev/null) \
            $(shell find config -type f 2>/dev/null)
 
-.PHONY: run test simulate figures faults attacks benchmark timing timing-idle timing-long timing-background timing-ipc join-stall heap-reserve robustness calibrate montecarlo readme lint defaults clean
+.PHONY: run test simulate figures faults attacks benchmark timing timing-idle timing-long timing-background timing-ipc join-stall heap-reserve robustness fast-sine calibrate montecarlo readme lint defaults clean
 
 $(VENV)/.installed: requirements.txt requirements-dev.txt
 	$(PYTHON) -m venv $(VENV)
@@ -105,6 +105,10 @@ join-stall: install/.built
 ## The robustness map: model error x frequency x controller on the test stand (results/robustness).
 robustness: install/.built
 	$(WITH_ENV) python benchmarks/robustness.py
+
+## What stops the robust mode at 5 Hz +/-50 rpm: the speed's gain, the plate's slew (results/fast_sine).
+fast-sine: install/.built
+	$(WITH_ENV) python benchmarks/fast_sine.py
 
 ## Calibrate the advance and the fair PI on the test-stand engine (writes scenarios/base/teststand.yaml).
 calibrate: install/.built

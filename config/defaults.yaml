@@ -77,6 +77,7 @@
       model_error_seed: 0  # Test stand: seed of the calibration scatter of its volumetric efficiency and friction (0: the nominal test-stand engine)
       speed_noise_rpm: 20.0  # Test stand: speed sensor jitter, peak [rpm] (the paper's 20 rpm noise level of its speed sensor)
       step_loss_rate_deg_s: 720.0  # Test stand: the stepper loses steps when asked to slew faster than this [deg/s]
+      pressure_ripple_pct: 2.0  # Test stand: the firing pulsation on the manifold pressure reading, amplitude at three times the crank frequency [% of the pressure]
 
 /**/speed_reference:
   ros__parameters:

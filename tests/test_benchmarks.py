@@ -8,6 +8,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -233,15 +234,18 @@ def test_the_runs_without_the_bus_set_only_parameters_the_nodes_declare():
     assert merged == {"engine_plant": {"duration_s": 20.0, "x": 1}}
 
 
-def _graph_timing():
+def _benchmark(name: str):
+    """``benchmarks/<name>.py`` as a module (the benchmarks are scripts, not a package)."""
     import importlib.util
 
-    spec = importlib.util.spec_from_file_location(
-        "graph_timing", ROOT / "benchmarks" / "graph_timing.py"
-    )
-    timing = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(timing)
-    return timing
+    spec = importlib.util.spec_from_file_location(name, ROOT / "benchmarks" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def _graph_timing():
+    return _benchmark("graph_timing")
 
 
 def _busy(seconds):
@@ -391,3 +395,58 @@ def test_the_stall_table_lists_each_run_with_a_late_command():
         "| control | on | idle | 2 | 2 | 1 | 3.0 |",
         "| control | on | idle | 1 | 1 | 0 | 0.5 |",
     ]
+
+
+def test_harmonics_fit_returns_each_harmonics_phasor():
+    """``2 + 3*cos(2 pi 5 t - 0.4) + 0.5*cos(2 pi 10 t + 1)`` sampled every 12 ms for 10 s: the
+    fit gives the phasors 3*exp(-0.4j) and 0.5*exp(1j), nothing at the other harmonics, and
+    the signal itself (it lies in the fitted space)."""
+    from throttle_core.metrics import harmonics
+
+    t = np.arange(0.0, 10.0, 0.012)
+    x = 2.0 + 3.0 * np.cos(2 * np.pi * 5 * t - 0.4) + 0.5 * np.cos(2 * np.pi * 10 * t + 1.0)
+    fit, phasors = harmonics(t, x, 5.0, 6, settle=1.0)
+    assert phasors[0] == pytest.approx(3.0 * np.exp(-0.4j), abs=1e-9)
+    assert phasors[1] == pytest.approx(0.5 * np.exp(1.0j), abs=1e-9)
+    assert np.abs(phasors[2:]).max() < 1e-9
+    assert fit == pytest.approx(x[t >= 1.0], abs=1e-9)
+
+
+def test_fast_sine_reads_the_plates_waveform_its_rest_and_its_jumps():
+    """A command of 30 + 12*sin(2 pi 5 t) deg: its fitted waveform's largest rate is the sampled
+    sine's, 12*2*sin(pi*5*0.012)/0.012 = 374.8 deg/s where two samples straddle a crossing
+    evenly (within 0.5 %: here the nearest straddle is off centre by under 0.1 rad).  On top,
+    +/-0.05 deg alternating every sample (41.7 Hz, no harmonic of 5 Hz up to the sixth): the
+    rest's rate is +/-0.1 deg a sample, 8.33 deg/s; and one 15 deg jump, at least 15 - 4.5 deg
+    in that sample, more than the 8.64 deg the 720 deg/s pull-out allows, the only sample
+    beyond it (the others move 4.6 deg at most).  The speed's gain: a fundamental of 0.6 of
+    the reference's, 0.1 rad ahead."""
+    fast = _benchmark("fast_sine")
+    t = np.arange(0.0, 15.0, 0.012)
+    k = np.arange(t.size)
+    plate = 30.0 + 12.0 * np.sin(2 * np.pi * 5 * t) + 0.05 * (-1.0) ** k
+    got = fast.plate_figures(t, np.radians(plate), 5.0, 5.0)
+    assert got["waveform_rate_deg_s"] == pytest.approx(
+        12.0 * 2.0 * np.sin(np.pi * 5 * 0.012) / 0.012, rel=5e-3
+    )
+    assert got["rest_rate_std_deg_s"] == pytest.approx(0.1 / 0.012, rel=1e-3)
+    assert got["beyond_pull_out"] == 0
+    plate[t >= 10.0] += 15.0
+    assert fast.plate_figures(t, np.radians(plate), 5.0, 5.0)["beyond_pull_out"] == 1
+    w = 2 * np.pi * 5 * t
+    gain = fast.speed_gain(t, 314.0 + 3.0 * np.sin(w + 0.1), 314.0 + 5.0 * np.sin(w), 5.0, 5.0)
+    assert abs(gain) == pytest.approx(0.6, rel=1e-6)
+    assert np.angle(gain) == pytest.approx(0.1, abs=1e-6)
+
+
+def test_at_5hz_a_speed_gain_of_nine_tenths_asks_the_plate_for_more_than_pull_out():
+    """The README's reading of the 5 Hz +/-50 rpm cell (``make fast-sine``): with the
+    controller's inertia at 0.5 kg m^2 by hand and the step loss off, the speed's fundamental
+    reaches 0.9 of the reference's or more, and the command's own waveform (no noise) then
+    moves faster than the test stand's 720 deg/s pull-out rate; with the model's 0.35 (the
+    robust mode as is) the gain stays near 0.6 and that waveform under 500 deg/s (seed 1)."""
+    fast = _benchmark("fast_sine")
+    high = fast.run_one("inertia 0.5, no step loss", 1)
+    assert high["gain"] >= 0.9 and high["waveform_rate_deg_s"] > fast.PULL_OUT_DEG_S
+    low = fast.run_one("robust mode as is", 1)
+    assert 0.5 < low["gain"] < 0.7 and low["waveform_rate_deg_s"] < 500.0

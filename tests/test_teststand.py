@@ -124,6 +124,31 @@ def test_speed_sensor_noise_is_the_papers_20_rpm():
         assert abs(rad_s_to_rpm(reading - quiet.state[1])) <= 2.3
 
 
+def test_the_pressure_reading_pulsates_at_three_times_the_crank_frequency_aliased():
+    """teststand.pressure_ripple_pct 2: the reading is the pressure times ``1 + 0.02*sin(3*angle)``
+    (three intake events a revolution for a V6).  At a steady 3000 rpm, sampled every 12 ms at
+    phases that do not repeat, the relative error's peak is 2 % and its spread that of a sine,
+    0.02/sqrt(2) = 1.41 %; 150 Hz sampled at 83.33 Hz reads as |150 - 2*83.33| = 16.7 Hz, where
+    its spectrum peaks.  With 0 % the reading is the pressure."""
+    e = _engine()
+    rel = []
+    for _ in range(2000):
+        e.step(e.plate)
+        truth = e.truth()
+        rel.append(e.measure(truth, NO_NOISE)["pressure_pa"] / truth["pressure_pa"] - 1.0)
+    rel = np.array(rel)
+    assert np.abs(rel).max() == pytest.approx(0.02, rel=0.01)
+    assert rel.std() == pytest.approx(0.02 / math.sqrt(2.0), rel=0.05)
+    spectrum = np.abs(np.fft.rfft(rel))
+    freqs = np.fft.rfftfreq(rel.size, 0.012)
+    assert freqs[np.argmax(spectrum)] == pytest.approx(abs(150.0 - 2.0 / 0.012), abs=0.5)
+    quiet = _engine(pressure_ripple=0.0)
+    for _ in range(50):
+        quiet.step(quiet.plate)
+        truth = quiet.truth()
+        assert quiet.measure(truth, NO_NOISE)["pressure_pa"] == truth["pressure_pa"]
+
+
 def test_stepper_loses_steps_beyond_its_pull_out_rate_and_rehomes_on_the_stop():
     """Pull-out 720 deg/s: a 10.8 deg move in 12 ms asks 900 deg/s, 2.16 deg beyond the 8.64 deg
     it can make; half of that, floored to whole 0.9 deg steps (0.9 deg), is lost.  Commanded to

@@ -12,6 +12,7 @@ on stderr.  No number in those blocks is typed by hand.
 | teststand-report | ``python -m throttle_core.teststand`` (``results/teststand.txt``) |
 | paper-claims | ``make figures`` (``results/paper/report.md``, its claim-by-claim part) |
 | robustness | ``make robustness`` (``results/robustness/robustness.md``) |
+| fast-sine | ``make fast-sine`` (``results/fast_sine/fast_sine.md``) |
 | faults | ``make faults`` (``results/faults/faults.md``) |
 | attacks | ``make attacks`` (``results/attacks/attacks.md``) |
 | timing | ``make timing`` (``results/timing/timing.md``) |
@@ -56,6 +57,7 @@ SOURCES = {
     "teststand-report": (RESULTS / "teststand.txt", _code),
     "paper-claims": (RESULTS / "paper" / "report.md", _claims),
     "robustness": (RESULTS / "robustness" / "robustness.md", str.strip),
+    "fast-sine": (RESULTS / "fast_sine" / "fast_sine.md", str.strip),
     "faults": (RESULTS / "faults" / "faults.md", str.strip),
     "attacks": (RESULTS / "attacks" / "attacks.md", str.strip),
     "timing": (RESULTS / "timing" / "timing.md", str.strip),

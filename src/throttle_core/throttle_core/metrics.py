@@ -68,6 +68,21 @@ def roughness(t, x, settle=0.0) -> float:
     return float(np.sqrt(np.mean(np.diff(x, 2) ** 2)))
 
 
+def harmonics(t, x, freq_hz, count=6, settle=0.0):
+    """The least-squares fit of ``x`` after ``settle`` by a mean and ``count`` harmonics of
+    ``freq_hz``: ``(fit, phasors)``, ``fit`` on those samples and ``phasors[k-1]`` the complex
+    amplitude of harmonic ``k``, ``x ~ mean + sum Re(phasor*exp(j*2*pi*k*f*t))``."""
+    mask = _after(t, settle)
+    tt, xx = np.asarray(t, dtype=float)[mask], np.asarray(x, dtype=float)[mask]
+    cols = [np.ones_like(tt)]
+    for k in range(1, count + 1):
+        w = 2.0 * np.pi * k * freq_hz * tt
+        cols += [np.cos(w), np.sin(w)]
+    basis = np.column_stack(cols)
+    coef = np.linalg.lstsq(basis, xx, rcond=None)[0]
+    return basis @ coef, coef[1::2] - 1j * coef[2::2]
+
+
 def throttle_activity(t, plate, settle=1.0) -> dict:
     """Mean absolute plate rate [deg/s] and travel [deg] after ``settle``."""
     t = np.asarray(t)

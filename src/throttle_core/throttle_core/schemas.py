@@ -427,6 +427,14 @@ ENGINE_PLANT = Schema(
             low=1.0,
             high=10000.0,
         ),
+        Param(
+            "teststand.pressure_ripple_pct",
+            2.0,
+            "Test stand: the firing pulsation on the manifold pressure reading, amplitude at "
+            "three times the crank frequency [% of the pressure]",
+            low=0.0,
+            high=20.0,
+        ),
     ),
     rules=(
         lambda v: (

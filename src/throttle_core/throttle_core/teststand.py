@@ -51,8 +51,9 @@ the controller is not told any of them.
   ``teststand.speed_noise_rpm`` peak (about 3 sigma) at 3000 rpm: the
   paper's "noise level of the speed sensor", 20 rpm.  The reading is the
   instantaneous speed over 12 deg, firing ripple and shaft mode included.
-* **Pressure sensor**: the firing pulsation (2 % of the pressure at three
-  times the crank frequency) on top of the Gaussian noise; **temperature
+* **Pressure sensor**: the firing pulsation (``teststand.pressure_ripple_pct``,
+  2 % of the pressure, at three times the crank frequency: sampled every
+  12 ms, 150 Hz at 3000 rpm reads as 17 Hz) on top of the Gaussian noise; **temperature
   sensor**: a thermistor with a 1 s lag, so the gas-law air mass the
   controller computes is off while the manifold temperature moves.
 * **Stepper**: asked to move faster than ``teststand.step_loss_rate_deg_s``
@@ -167,6 +168,7 @@ class TestStandEngine:
         plate_range=(math.radians(0.926), math.radians(79.56)),
         speed_noise_rpm=20.0,
         step_loss_rate=math.radians(720.0),
+        pressure_ripple=0.02,
         scatter_seed=0,
         seed=1,
         n=None,
@@ -175,6 +177,7 @@ class TestStandEngine:
             raise ValueError("the test-stand engine simulates one engine (n=None)")
         self.xp = ops.SCALAR
         self.spec = s = TestStandSpec(scatter_seed)
+        s.pressure_ripple = float(pressure_ripple)
         self.ct = float(ct)
         self.flow_scale = float(max_flow) / 0.18
         self.inertia = float(inertia)
@@ -222,6 +225,7 @@ class TestStandEngine:
         return cls(
             speed_noise_rpm=p["teststand.speed_noise_rpm"],
             step_loss_rate=deg_to_rad(p["teststand.step_loss_rate_deg_s"]),
+            pressure_ripple=0.01 * p["teststand.pressure_ripple_pct"],
             scatter_seed=p["teststand.model_error_seed"],
             seed=p["seed"],
             **kwargs,
