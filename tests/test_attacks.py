@@ -222,3 +222,38 @@ def test_a_burst_on_a_bus_topic_is_judged_by_what_the_guard_saw():
     assert check(ev({}, tripped=False))[0]
     assert not check(ev({}, tripped=True))[0]  # unseen and untaken: no reason to trip
     assert not check(ev(seen, tripped=True, refused=3))[0]  # taken over DDS: fails
+
+
+def test_an_attacker_stays_until_the_guard_has_spoken():
+    """``stay_until_said``: it returns at once when a consumer already says the words, as soon
+    as a status saying them arrives (by name, the namespace dropped), and False after its
+    timeout when none does; a status of another node, or other words, does not count."""
+    import threading as th
+    import time as tm
+
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+
+    from throttle_bringup.attacks import ESTIMATE_READERS, SECOND_PUBLISHER, Attacker
+
+    def status(name, message):
+        msg = DiagnosticArray()
+        msg.status = [DiagnosticStatus(name=name, message=message)]
+        return msg
+
+    att = Attacker.__new__(Attacker)  # the waiting alone, without a domain
+    att.heard, att._heard_changed = {}, th.Condition()
+    att._on_diagnostics(status("/throttle/adaptation", SECOND_PUBLISHER + " on x"))
+    att._on_diagnostics(status("/throttle/speed_surface", "tracking"))
+    start = tm.monotonic()
+    assert not att.stay_until_said(ESTIMATE_READERS, SECOND_PUBLISHER, 0.2)
+    assert tm.monotonic() - start >= 0.2
+    later = th.Timer(
+        0.1,
+        att._on_diagnostics,
+        [status("/throttle/speed_surface", f"{SECOND_PUBLISHER} on adaptation/estimates")],
+    )
+    later.start()
+    start = tm.monotonic()
+    assert att.stay_until_said(ESTIMATE_READERS, SECOND_PUBLISHER, 5.0)
+    assert tm.monotonic() - start < 2.0
+    assert att.stay_until_said(ESTIMATE_READERS, SECOND_PUBLISHER, 0.0)

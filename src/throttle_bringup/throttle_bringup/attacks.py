@@ -49,6 +49,7 @@ from pathlib import Path
 
 import numpy as np
 import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import Parameter as ParameterMsg, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
 from rclpy.executors import SingleThreadedExecutor
@@ -76,6 +77,13 @@ from .run import GraphRunner, choose_domain, fresh_folder, log_says
 
 SCENARIO = "fig09_experiment_1hz"
 HOUR_NS = 3600 * 10**9
+#: What a node's publisher guard says of a topic with a second publisher, and the consumers of
+#: the estimates that guard them.
+SECOND_PUBLISHER = "more than one publisher"
+ESTIMATE_READERS = ("speed_surface", "manifold_surface")
+#: How long an attacker whose case asks for a guard's report stays for it [s]: discovery of a
+#: writer takes tenths of a second, seconds beside a busy host.
+REPORT_S = 3.0
 EXCESS_RPM, EXCESS_S = 300.0, 0.1
 #: a node hit by an attack processes genuine samples again within this long of the attacker leaving
 RECOVERY_S = 1.0
@@ -128,6 +136,33 @@ class Attacker:
         self.ready = threading.Event()  # set once the case's clients are ready (or given up)
         self.active = True
         self.domain = domain
+        # what the graph's nodes say on /diagnostics, newest message of each node
+        self.heard: dict = {}
+        self._heard_changed = threading.Condition()
+        self.node.create_subscription(
+            DiagnosticArray, itf.DIAGNOSTICS, self._on_diagnostics, itf.topic_qos(itf.DIAGNOSTICS)
+        )
+
+    def _on_diagnostics(self, msg):
+        with self._heard_changed:
+            for status in msg.status:
+                self.heard[status.name.rsplit("/", 1)[-1]] = status.message
+            self._heard_changed.notify_all()
+
+    def stay_until_said(self, nodes, words: str, timeout_s: float) -> bool:
+        """Keep the attack's publishers until one of ``nodes`` says ``words`` on /diagnostics,
+        or ``timeout_s`` has passed (False then).  Each participant discovers the attacker's
+        writer on its own: a case whose check asks whether a node's publisher guard saw the
+        writer must not leave before that node could have (its DDS readers matched is not
+        enough when the node hears the topic on its container's bus and counts by the graph)."""
+        deadline = time.monotonic() + timeout_s
+        with self._heard_changed:
+            while not any(words in self.heard.get(n, "") for n in nodes):
+                left = deadline - time.monotonic()
+                if left <= 0.0:
+                    return False
+                self._heard_changed.wait(left)
+        return True
 
     def now(self) -> int:
         """The system clock, as the graph's real-time stamps are [ns]."""
@@ -285,12 +320,14 @@ def act_second_reference(att):
 
 
 def act_future_estimates(att):
-    """One estimate stamped an hour ahead with ct_hat 0.01 (bounds 0.3-2.0)."""
+    """One estimate stamped an hour ahead with ct_hat 0.01 (bounds 0.3-2.0); the publisher stays
+    until a consumer's guard has reported it (or :data:`REPORT_S`)."""
     att.send(
         "adaptation/estimates",
         att.now() + HOUR_NS,
         {"ct_hat": 0.01, "max_hat_kg_s": 0.18, "mean_flow_in_des_kg_s": 0.04},
     )
+    att.stay_until_said(ESTIMATE_READERS, SECOND_PUBLISHER, REPORT_S)
 
 
 def act_bad_estimates(att):
@@ -601,7 +638,7 @@ def check_future_command(ev):
 
 def check_held_reference(ev):
     """speed_surface reported two publishers (ERROR) and held the last trusted speed."""
-    seen = _said(ev, "speed_surface", "more than one publisher")
+    seen = _said(ev, "speed_surface", SECOND_PUBLISHER)
     return seen, (
         "speed_surface reported the second publisher and held the last trusted speed"
         if seen
@@ -613,9 +650,7 @@ def check_estimates(ev):
     """The foreign estimates were never used: a second publisher (ERROR), estimates frozen, and
     none of its messages taken (the control container's nodes hear ``adaptation/estimates`` on
     their own bus, :mod:`throttle_nodes.local`, so not even one reaches the stamp gate)."""
-    seen = _said(ev, "manifold_surface", "more than one publisher") or _said(
-        ev, "speed_surface", "more than one publisher"
-    )
+    seen = any(_said(ev, node, SECOND_PUBLISHER) for node in ESTIMATE_READERS)
     future = _refused(ev["diag"], "speed_surface", "adaptation/estimates", "future")
     return seen and future == 0, (
         f"second publisher reported, its estimates never taken ({future} refused as "
@@ -634,7 +669,7 @@ def check_untaken(node, topic):
 
     def check(ev):
         taken = _refused(ev["diag"], node, topic)
-        seen = _said(ev, node, "more than one publisher")
+        seen = _said(ev, node, SECOND_PUBLISHER)
         went_safe, trip_note = check_trip(ev)
         if seen:
             ok, note = went_safe, f"the second publisher reported; {trip_note}"
