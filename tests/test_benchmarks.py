@@ -62,14 +62,26 @@ def test_offline_speed_is_measured_side_by_side(tiny):
 def test_graph_rows_ran_the_graph(tiny):
     """The real-time run sampled at 83.3 Hz (12 ms): 3 s / 12 ms = 250 samples, no latched trip, the
     engine never stalled (a plant paused by the machine may cost a hold, counted, not a trip); the
-    lock-step run finished."""
+    lock-step run finished.  The plant's timer skips the ticks a stopped machine missed, so a
+    rate off by more than 2 % (60 ms lost in 3 s) while the hypervisor took a CPU for at least
+    the watchdog's 36 ms is the machine's: skipped with the figures, as the campaigns' tests do
+    (``faults.STEAL_RERUN_MS``); off without such a loss, it fails."""
+    from throttle_bringup.faults import STEAL_RERUN_MS
+
     data, out = tiny
     rt = data["graph"]["realtime"]
-    assert rt["ok"] and rt["rate_hz"] == pytest.approx(1 / 0.012, rel=0.02)
+    assert rt["ok"]
     assert rt["samples"] == 250 and rt["trips"] == 0 and rt["stalled_s"] == 0.0
     assert rt["holds"] == 0 or rt["held_ms"] < 300.0  # a hold ends within recover_within_s
     assert data["graph"]["lockstep"]["ok"]
     assert (out / "benchmarks.md").read_text().startswith("# Benchmarks")
+    on_time = rt["rate_hz"] == pytest.approx(1 / 0.012, rel=0.02)
+    if not on_time and rt["host_steal_ms"] >= STEAL_RERUN_MS:
+        pytest.skip(
+            f"rate {rt['rate_hz']:.2f} Hz, longest gap {rt['longest_gap_ms']:.1f} ms, while the "
+            f"hypervisor took {rt['host_steal_ms']:.0f} ms of a CPU"
+        )
+    assert on_time, (rt["rate_hz"], rt["longest_gap_ms"], rt["host_steal_ms"])
 
 
 def test_robustness_map_tiny_measures_the_inertia_error(tmp_path):
