@@ -131,6 +131,13 @@ def run_one(label: str, seed: int) -> dict:
     }
 
 
+def _span(runs: list, key: str, fmt: str = "{:.2f}") -> str:
+    """``key``'s lowest and highest over ``runs``, formatted: one number where they agree."""
+    lo = fmt.format(min(r[key] for r in runs))
+    hi = fmt.format(max(r[key] for r in runs))
+    return lo if lo == hi else f"{lo}-{hi}"
+
+
 def summarise(runs: list) -> list:
     """Per variant: worst peak, median RMS, the gain's and phase's spread, the plate's."""
     rows = []
@@ -139,24 +146,16 @@ def summarise(runs: list) -> list:
         if not mine:
             continue
 
-        def span(key, fmt="{:.2f}", mine=mine):
-            lo, hi = min(r[key] for r in mine), max(r[key] for r in mine)
-            return (
-                fmt.format(lo)
-                if fmt.format(lo) == fmt.format(hi)
-                else f"{fmt.format(lo)}-{fmt.format(hi)}"
-            )
-
         rows.append(
             {
                 "variant": label,
                 "peak": max(r["peak_rpm"] for r in mine),
                 "rms": statistics.median(r["rms_rpm"] for r in mine),
-                "gain": span("gain"),
-                "phase": span("phase_deg", "{:.0f}"),
-                "waveform": span("waveform_rate_deg_s", "{:.0f}"),
-                "rest": span("rest_rate_std_deg_s", "{:.0f}"),
-                "beyond": span("beyond_pull_out", "{:d}"),
+                "gain": _span(mine, "gain"),
+                "phase": _span(mine, "phase_deg", "{:.0f}"),
+                "waveform": _span(mine, "waveform_rate_deg_s", "{:.0f}"),
+                "rest": _span(mine, "rest_rate_std_deg_s", "{:.0f}"),
+                "beyond": _span(mine, "beyond_pull_out", "{:d}"),
             }
         )
     return rows

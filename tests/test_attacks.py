@@ -241,7 +241,7 @@ def test_an_attacker_stays_until_the_guard_has_spoken():
         return msg
 
     att = Attacker.__new__(Attacker)  # the waiting alone, without a domain
-    att.heard, att._heard_changed = {}, th.Condition()
+    att.heard = {}
     att._on_diagnostics(status("/throttle/adaptation", SECOND_PUBLISHER + " on x"))
     att._on_diagnostics(status("/throttle/speed_surface", "tracking"))
     start = tm.monotonic()

@@ -138,16 +138,13 @@ class Attacker:
         self.domain = domain
         # what the graph's nodes say on /diagnostics, newest message of each node
         self.heard: dict = {}
-        self._heard_changed = threading.Condition()
         self.node.create_subscription(
             DiagnosticArray, itf.DIAGNOSTICS, self._on_diagnostics, itf.topic_qos(itf.DIAGNOSTICS)
         )
 
     def _on_diagnostics(self, msg):
-        with self._heard_changed:
-            for status in msg.status:
-                self.heard[status.name.rsplit("/", 1)[-1]] = status.message
-            self._heard_changed.notify_all()
+        for status in msg.status:
+            self.heard[status.name.rsplit("/", 1)[-1]] = status.message
 
     def stay_until_said(self, nodes, words: str, timeout_s: float) -> bool:
         """Keep the attack's publishers until one of ``nodes`` says ``words`` on /diagnostics,
@@ -155,14 +152,12 @@ class Attacker:
         writer on its own: a case whose check asks whether a node's publisher guard saw the
         writer must not leave before that node could have (its DDS readers matched is not
         enough when the node hears the topic on its container's bus and counts by the graph)."""
-        deadline = time.monotonic() + timeout_s
-        with self._heard_changed:
-            while not any(words in self.heard.get(n, "") for n in nodes):
-                left = deadline - time.monotonic()
-                if left <= 0.0:
-                    return False
-                self._heard_changed.wait(left)
-        return True
+
+        def said() -> bool:
+            return any(words in self.heard.get(n, "") for n in nodes)
+
+        _wait_for(said, timeout_s)
+        return said()
 
     def now(self) -> int:
         """The system clock, as the graph's real-time stamps are [ns]."""
