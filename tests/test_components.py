@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from throttle_core import reference as ref
-from throttle_core.actuator import StepperThrottle
+from throttle_core.actuator import StepLossMonitor, StepperThrottle
 from throttle_core.adaptation import CtAdaptation, MaxAdaptation
 from throttle_core.config import default_maps_file
 from throttle_core.maps import EngineMaps
@@ -68,6 +68,82 @@ def test_stepper_goes_safe_on_nan_or_disable():
     for _ in range(3):
         s.update(math.radians(60.0), enabled=False)
     assert s.angle == 0.0
+
+
+def _monitored(min_rate_deg_s=450.0):
+    """A 900 deg/s stepper of 0.9 deg steps over 0-90 deg with a monitor of 0.675 deg."""
+    s = StepperThrottle(angle_range=(0.0, math.radians(90.0)))
+    m = StepLossMonitor(s, math.radians(0.675), math.radians(min_rate_deg_s))
+    return s, m
+
+
+def _sample(s, m, target_deg, plate_deg):
+    """One sample: read the plate, move towards the target; (slowed, command [deg])."""
+    slowed = m.observe(math.radians(plate_deg))
+    command = s.update(math.radians(target_deg))
+    m.record(command)
+    return slowed, math.degrees(command)
+
+
+def test_step_loss_monitor_slows_the_stepper_a_step_per_loss():
+    """Lost steps, read once the count has held two samples, take one step a sample off the
+    rate: 12 steps (10.8 deg, 900 deg/s) -> 11 (9.9 deg, 825 deg/s)."""
+    s, m = _monitored()
+    s.reset(math.radians(18.0))
+    for _ in range(3):  # at rest on the plate: the first reading takes the gap (0)
+        assert _sample(s, m, 18.0, 18.0) == (False, pytest.approx(18.0))
+    # a 10.8 deg move: the plate reads 1.8 deg short while the count moves, and while the
+    # count has held only one sample: no reading
+    assert _sample(s, m, 28.8, 18.0) == (False, pytest.approx(28.8))
+    assert _sample(s, m, 28.8, 27.0) == (False, pytest.approx(28.8))
+    # held for two samples: the gap moved 0 -> 1.8 deg, two steps were lost
+    assert _sample(s, m, 28.8, 27.0) == (True, pytest.approx(28.8))
+    assert s.steps_per_sample == 11 and m.losses == 1
+    assert math.degrees(m.rate) == pytest.approx(825.0)
+    assert math.degrees(m.max_rate) == pytest.approx(900.0)
+    # the gap that stays is no new loss; the next move is 9.9 deg at most
+    assert _sample(s, m, 28.8, 27.0) == (False, pytest.approx(28.8))
+    assert _sample(s, m, 50.0, 27.0)[1] == pytest.approx(28.8 + 9.9)
+
+
+def test_step_loss_monitor_never_moves_the_plate_and_stops_at_its_floor():
+    """A hostile position reading (wide open, then shut, every sample) only slows the stepper,
+    to the floor of 450 deg/s = 6 steps of 0.9 deg in 12 ms, and never moves a command past
+    the controller's: held at 19.8 deg (22 steps) it stays there; asked for 40 (nearest step
+    39.6) it climbs 5.4 deg a sample and stops there."""
+    s, m = _monitored(450.0)
+    s.reset(math.radians(19.8))
+    commands, slowed = [], 0
+    for k in range(12):
+        got, command = _sample(s, m, 19.8, 85.0 if k % 2 else 0.5)
+        commands.append(command)
+        slowed += got
+    np.testing.assert_allclose(commands, 19.8, atol=1e-9)
+    assert s.steps_per_sample == 6 and slowed == 6 and m.losses > slowed
+    assert math.degrees(m.rate) == pytest.approx(450.0)
+    climb = [_sample(s, m, 40.0, 85.0)[1] for _ in range(5)]
+    np.testing.assert_allclose(climb, [25.2, 30.6, 36.0, 39.6, 39.6], atol=1e-9)
+
+
+def test_step_loss_monitor_takes_the_gap_at_a_stop_and_is_off_at_zero():
+    """The driver re-homes the count at a stop: a gap read there is taken, not counted; with
+    a tolerance of 0 the monitor reads nothing.  The plate reads the last command less the
+    1.8 deg lost, until it reaches the closed stop."""
+    s, m = _monitored()
+    s.reset(math.radians(18.0))
+    for _ in range(3):  # held, 1.8 deg short: the first reading is the reference
+        assert _sample(s, m, 18.0, 16.2) == (False, pytest.approx(18.0))
+    assert m.gap == pytest.approx(math.radians(1.8))
+    # down to the closed stop: 18 -> 7.2 -> 0; the plate follows, re-homed at the stop
+    assert _sample(s, m, 0.0, 16.2) == (False, pytest.approx(7.2))
+    assert _sample(s, m, 0.0, 5.4) == (False, pytest.approx(0.0))
+    assert _sample(s, m, 0.0, 0.0) == (False, pytest.approx(0.0))
+    assert _sample(s, m, 0.0, 0.0) == (False, pytest.approx(0.0))
+    assert m.gap == 0.0 and m.losses == 0 and s.steps_per_sample == 12
+    off = StepLossMonitor(s, 0.0, math.radians(450.0))
+    assert not off.enabled
+    off.record(0.0), off.record(0.0)
+    assert off.observe(math.radians(45.0)) is False and off.losses == 0
 
 
 def test_delay_line_shifts_torque_by_td():

@@ -413,6 +413,42 @@ def test_advance_estimate_follows_the_test_stands_fuel_latency():
     assert np.median([r for _, r, _ in on]) <= 0.7 * np.median([r for _, r, _ in off]), (on, off)
 
 
+def test_step_loss_monitor_holds_j_plus_30_at_3hz_for_a_minute():
+    """J_e 30 % high (0.455 kg m^2), 3 Hz +/-100 rpm, 60 s, seed 4 (the worst of 1-4).  The
+    torque the sine asks for takes the plate at up to the stepper's 900 deg/s (12 steps of 0.9
+    deg a sample), beyond the test stand's pull-out of 720 (8.64 deg a sample): a 12-step move
+    loses floor(0.5 * (10.8 - 8.64) / 0.9) = 1 step, an 11-step one floor(0.63 / 0.9) = 0.
+    Without the monitor the lost steps pile up (measured: the plate 27.8 deg below the count in
+    the last 5 s, the MAX estimate halved to take them up, a 66.1 rpm peak); with it the first
+    loss takes the stepper to 825 deg/s, after which none is lost (measured: 1.8 deg, peak 16.6
+    rpm).  Asserted: peak under 20 rpm and at most 3 steps of gap with it; without, a gap of
+    15 deg or more and twice the peak; the actuator's diagnostics name the rate."""
+    out, cores = {}, {}
+    for tolerance in (0.675, 0.0):
+        sc = load_scenario(
+            "fig11_experiment_3hz",
+            ROBUST,
+            overrides={
+                "engine_plant": {"plant.inertia_kg_m2": 0.455, "seed": 4, "duration_s": 60.0},
+                "manifold_surface": {"step_loss.tolerance_deg": tolerance},
+                "analysis": {"settle_time_s": 5.0},
+            },
+        )
+        run = simulate(sc, configure=lambda c, t=tolerance: cores.__setitem__(t, c))
+        truth = run["engine/ground_truth"]
+        last = run.t >= 55.0
+        gap = np.degrees(np.mean(truth["command_rad"][last] - truth["plate_rad"][last]))
+        peak = tracking_error(run.t, run.speed, run.speed_des, 5.0)["peak_rpm"]
+        out[tolerance] = (peak, gap)
+    (peak_on, gap_on), (peak_off, gap_off) = out[0.675], out[0.0]
+    assert peak_on < 20.0 and gap_on <= 3 * 0.9, out
+    assert gap_off >= 15.0 and peak_off >= 2.0 * peak_on, out
+    actuator = cores[0.675]["manifold_surface"]
+    assert math.degrees(actuator.step_loss.rate) == pytest.approx(825.0)
+    assert "stepper at 825 deg/s" in actuator.health.message, actuator.health.message
+    assert cores[0.0]["manifold_surface"].stepper.steps_per_sample == 12
+
+
 def _bands(frequency, seconds=2.0, amplitude_rpm=100.0):
     """The speed surface's reference band, sample by sample, for the paper's sine (0.5 s
     ramp-in) of ``frequency`` about 3000 rpm."""

@@ -28,3 +28,12 @@
   ros__parameters:
     ct:
       scale_invariant: true
+# The stepper's pull-out learned from the throttle position sensor (throttle_core/actuator.py,
+# StepLossMonitor): the test stand's stepper loses steps beyond its pull-out, unknown to the
+# controller, and with J_e 30 % high at 3 Hz they pile up to 28 deg in 60 s (peaks 40-66 rpm,
+# the MAX estimate halved to take them up). Three quarters of a step: the test stand's sensor
+# reads the plate exactly; set it above a real sensor's error.
+/**/manifold_surface:
+  ros__parameters:
+    step_loss:
+      tolerance_deg: 0.675

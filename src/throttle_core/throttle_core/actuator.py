@@ -11,6 +11,10 @@ enabled, held (a stale input: plate to the safe angle, resumes bumpless on
 the next valid sample) or tripped with a latched reason.  Only an explicit
 re-arm clears a trip.
 
+:class:`StepLossMonitor` (a robust addition, off by default) learns the
+stepper's pull-out rate from the throttle position sensor: lost steps slow the
+stepper down, and nothing it reads can move the plate.
+
 :class:`ThrottleDriver` is the receiving end of ``throttle/command`` (the plant
 simulator stands for the throttle body's driver): it accepts a command only
 when its stamp is within ``[now - timeout, now + tolerance]``, newer than the
@@ -52,6 +56,7 @@ class StepperThrottle:
     ):
         self.xp = ops.backend(n)
         self.step = float(step)
+        self.sample_period = float(sample_period)
         self.min_angle, self.max_angle = (float(a) for a in angle_range)
         if not self.max_angle > self.min_angle:
             raise ValueError("stepper angle range must be increasing")
@@ -94,6 +99,89 @@ class StepperThrottle:
         move = xp.clip(target - self.position, -self.steps_per_sample, self.steps_per_sample)
         self.position = self.position + move
         return self.angle
+
+
+class StepLossMonitor:
+    """The stepper's pull-out rate, learned from the throttle position sensor (one engine).
+
+    An open-loop stepper asked to slew faster than its pull-out rate loses steps: the plate
+    then sits off the step count, and nothing in the count says so (the paper's stepper is
+    open loop).  Each sample the monitor reads the gap between the step count and the plate
+    the sensor reports, but only once the count has held one value for two samples: a plate
+    on its way, or a command a sample late in real time, gives no reading.  When the gap has
+    moved by ``tolerance`` or more since the last reading, steps were lost, and the stepper's
+    rate comes down one step a sample, to no less than ``min_steps``.  A reading with the count
+    at a stop only takes the new gap (the driver re-homes the count there).
+
+    The monitor never moves the plate: a wrong or hostile position reading can only make the
+    stepper slower (down to ``min_steps``), never open the throttle.  The lost steps already
+    lost stay lost; the adaptation's MAX estimate takes them up, and the closed stop re-homes
+    them.
+
+    Parameters
+    ----------
+    stepper : StepperThrottle (one engine)
+    tolerance : float, rad; 0 turns the monitor off
+    min_rate : float, rad/s; the slowest it takes the stepper
+    """
+
+    def __init__(self, stepper: StepperThrottle, tolerance: float, min_rate: float):
+        self.stepper = stepper
+        self.tolerance = float(tolerance)
+        self.max_steps = stepper.steps_per_sample
+        self.min_steps = min(
+            self.max_steps,
+            max(1, int(math.floor(min_rate * stepper.sample_period / stepper.step + 1e-9))),
+        )
+        self.losses = 0
+        self.reset()
+
+    @property
+    def enabled(self) -> bool:
+        """The monitor is on (a tolerance above 0)."""
+        return self.tolerance > 0.0
+
+    @property
+    def rate(self) -> float:
+        """The stepper's rate now [rad/s]."""
+        return self.stepper.max_move / self.stepper.sample_period
+
+    @property
+    def max_rate(self) -> float:
+        """The stepper's rate as configured [rad/s]."""
+        return self.max_steps * self.stepper.step / self.stepper.sample_period
+
+    def reset(self):
+        """Forget the readings (the actuator enabled again, or went to the safe angle)."""
+        self.held = []  # the last two commands [rad]
+        self.gap = None
+
+    def observe(self, plate_meas: float) -> bool:
+        """Read the plate before this sample's move; True if it slowed the stepper."""
+        if not self.enabled or len(self.held) < 2 or not math.isfinite(plate_meas):
+            return False
+        count, before = self.held
+        if count != before:
+            return False
+        gap = count - plate_meas
+        s = self.stepper
+        at_stop = count <= s.min_angle + 1e-9 or count >= s.min_angle + s.max_steps * s.step - 1e-9
+        if self.gap is None or at_stop:
+            self.gap = gap
+            return False
+        if abs(gap - self.gap) < self.tolerance:
+            return False
+        self.gap = gap
+        self.losses += 1
+        if s.steps_per_sample <= self.min_steps:
+            return False
+        s.steps_per_sample -= 1
+        return True
+
+    def record(self, command: float):
+        """The command this sample sent [rad] (kept only when the monitor is on)."""
+        if self.enabled:
+            self.held = [float(command), *self.held[:1]]
 
 
 #: States of the actuator supervisor.

@@ -24,7 +24,7 @@ import numpy as np
 
 from . import ops
 from . import reference as ref
-from .actuator import HELD, ActuatorSupervisor, StepperThrottle, ThrottleDriver
+from .actuator import HELD, ActuatorSupervisor, StepLossMonitor, StepperThrottle, ThrottleDriver
 from .adaptation import CtAdaptation, MaxAdaptation
 from .baseline import PISpeedController
 from .config import load_maps
@@ -463,6 +463,16 @@ class _ActuatorCore(Core):
         self.stepper = stepper_from(self.params, n)
         self.supervisor = ActuatorSupervisor()
         self.commanded = False  # a command has gone out (the stepper's angle is the last one)
+        self.step_loss = StepLossMonitor(
+            self.stepper,
+            deg_to_rad(self.params["step_loss.tolerance_deg"]),
+            deg_to_rad(self.params["step_loss.min_rate_deg_s"]),
+        )
+        if self.step_loss.enabled and n is not None:
+            raise ValueError(
+                f"{self.node}: step_loss.tolerance_deg needs one engine (the stepper's learned "
+                "rate is one number); a batch of draws runs without it"
+            )
 
     def activate(self):
         """Arm: the next valid sample enables the actuator (returns a cleared trip's reason)."""
@@ -496,6 +506,11 @@ class _ActuatorCore(Core):
     def actuate(self, plate_des, valid: bool, plate_meas):
         """The stepper command for this sample; (command, tracking)."""
         tracking, just_enabled = self.supervisor.sample(valid)
+        slowed = False
+        if tracking and not just_enabled:
+            slowed = self.step_loss.observe(plate_meas)
+        else:
+            self.step_loss.reset()
         if just_enabled:
             # bumpless: from the measured plate, or from the last command if that is more
             # closed (the safe angle a hold sent: the driver follows it, and would refuse a
@@ -504,6 +519,7 @@ class _ActuatorCore(Core):
             start = self.stepper.xp.where(self.commanded & (last < plate_meas), last, plate_meas)
             self.stepper.reset(start)
         command = self.stepper.update(plate_des, tracking)
+        self.step_loss.record(command)
         self.commanded = True
         if not valid:
             self.health.report(ERROR, f"fault, plate to the safe angle: {self.supervisor.reason}")
@@ -511,6 +527,17 @@ class _ActuatorCore(Core):
             self.health.report(ERROR, f"tripped, plate at the safe angle: {self.supervisor.reason}")
         elif not tracking:
             self.health.report(WARN, f"actuator {self.supervisor.state}: plate to the safe angle")
+        elif slowed:
+            self.health.report(
+                WARN,
+                f"stepper lost steps (the position sensor's plate moved off the count): rate "
+                f"now {math.degrees(self.step_loss.rate):.0f} deg/s",
+            )
+        elif self.step_loss.rate < self.step_loss.max_rate:
+            self.health.good(
+                f"tracking, stepper at {math.degrees(self.step_loss.rate):.0f} deg/s after "
+                f"{self.step_loss.losses} step losses"
+            )
         else:
             self.health.good("tracking")
         return command, tracking

@@ -217,6 +217,28 @@ RT_BACKGROUND = Param(
 )
 
 STEPPER = (STEP_DEG, RATE_DEG, MIN_DEG, MAX_DEG, SAFE_DEG)
+#: an actuator node's own (the driver judges commands by the shared stepper.max_rate_deg_s)
+STEP_LOSS = (
+    Param(
+        "step_loss.tolerance_deg",
+        0.0,
+        "Robust addition: once the step count has held for two samples, a gap to the throttle "
+        "position sensor's plate that moved by this much [deg] means lost steps, and the "
+        "stepper's rate comes down one step a sample (it never moves the plate: a wrong reading "
+        "can only slow the stepper). 0: off, the paper's open-loop stepper",
+        low=0.0,
+        high=10.0,
+        read_only=True,
+    ),
+    Param(
+        "step_loss.min_rate_deg_s",
+        450.0,
+        "The slowest rate the step-loss monitor takes the stepper to [deg/s]",
+        low=1.0,
+        high=10000.0,
+        read_only=True,
+    ),
+)
 REALTIME = (RT_PRIORITY, RT_CPUS, RT_LOCK, RT_SHM, RT_BACKGROUND)
 INTRA_PROCESS = Param(
     "use_intra_process_comms",
@@ -635,6 +657,7 @@ MANIFOLD_SURFACE = Schema(
         MAX_MIN,
         MAX_MAX,
         *STEPPER,
+        *STEP_LOSS,
         Param(
             "lambda2",
             80.0,
@@ -714,6 +737,7 @@ PI_CONTROLLER = Schema(
         MODEL_MAX,
         MODEL_INERTIA,
         *STEPPER,
+        *STEP_LOSS,
         Param(
             "kp_deg_per_rpm",
             0.0126,
