@@ -24,6 +24,13 @@ Runs last 15 s; errors count from 5 s (the adaptations have settled).  Each
 ``robustness.md`` (the README's table: per controller, the worst peak over the
 seeds in every cell and the cells under 20 rpm) and ``robustness.png`` (the
 heat maps).
+
+Then the long runs: the 3 Hz cells the robust additions claim (J_e, delay and
+load either way, and the test stand as is) over 60 s on ``--long-seeds`` seeds
+(4), with and without the step-loss monitor.  Lost steps pile up over a run:
+15 s can hide what 60 s shows.  Their table gives the worst peak, the median
+RMS and the largest gap between the step count and the plate over each run's
+last 5 s.
 """
 
 import argparse
@@ -67,36 +74,61 @@ ERRORS = {
 }
 #: frequency [Hz] -> amplitude [rpm]
 FREQUENCIES = {1.0: 100.0, 2.0: 100.0, 3.0: 100.0, 4.0: 50.0, 5.0: 50.0}
-#: label -> (controller, extra parameter files)
+#: label -> (controller, extra parameter files, node overrides)
 CONTROLLERS = {
-    "paper laws": ("sliding", ()),
-    "robust additions": ("sliding", (ROBUST,)),
-    "fair PI": ("pi", ()),
+    "paper laws": ("sliding", (), {}),
+    "robust additions": ("sliding", (ROBUST,), {}),
+    "fair PI": ("pi", (), {}),
+}
+#: the long runs: the cells the robust additions claim at 3 Hz, 60 s, with and without the monitor
+LONG_ERRORS = [
+    "test stand as is",
+    "J_e -30 %",
+    "J_e +30 %",
+    "delay -10 ms",
+    "delay +10 ms",
+    "load -10 N m",
+    "load +10 N m",
+]
+LONG_VARIANTS = {
+    "robust additions": CONTROLLERS["robust additions"],
+    "without the step-loss monitor": (
+        "sliding",
+        (ROBUST,),
+        {"manifold_surface": {"step_loss.tolerance_deg": 0.0}},
+    ),
 }
 
 
 def run_cell(job):
-    """One run: ``(controller label, error label, frequency, seed, duration, settle)`` -> errors."""
-    ctl, error, freq, seed, duration, settle = job
-    controller, files = CONTROLLERS[ctl]
-    plant = {**ERRORS[error], "seed": seed, "duration_s": duration}
-    scenario = load_scenario(
-        SCENARIO,
-        *files,
-        overrides={
-            "engine_plant": plant,
-            "speed_reference": {"frequency_hz": freq, "amplitude_rpm": FREQUENCIES[freq]},
-            "analysis": {"settle_time_s": settle},
-        },
-    )
+    """One run: ``(variant, error label, frequency, seed, duration, settle)`` -> (RMS, peak
+    [rpm], the plate's largest mean gap below the step count over the last 5 s [deg]); the
+    variant is ``(controller, parameter files, node overrides)``."""
+    (controller, files, extra), error, freq, seed, duration, settle = job
+    overrides = {
+        "engine_plant": {**ERRORS[error], "seed": seed, "duration_s": duration},
+        "speed_reference": {"frequency_hz": freq, "amplitude_rpm": FREQUENCIES[freq]},
+        "analysis": {"settle_time_s": settle},
+    }
+    for node, values in extra.items():
+        overrides.setdefault(node, {}).update(values)
+    scenario = load_scenario(SCENARIO, *files, overrides=overrides)
     run = simulate(
         scenario,
         controller=controller,
-        record=("engine/ground_truth:speed_rad_s", "speed_reference:speed_rad_s"),
+        record=(
+            "engine/ground_truth:speed_rad_s",
+            "speed_reference:speed_rad_s",
+            "engine/ground_truth:command_rad",
+            "engine/ground_truth:plate_rad",
+        ),
     )
     err = tracking_error(run.t, run.speed, run.speed_des, settle)
     rms, peak = float(err["rms_rpm"]), float(err["peak_rpm"])
-    return (rms if np.isfinite(rms) else 1e9), (peak if np.isfinite(peak) else 1e9)
+    truth = run["engine/ground_truth"]
+    last = run.t >= run.t[-1] - 5.0
+    gap = float(np.degrees(np.mean(truth["command_rad"][last] - truth["plate_rad"][last])))
+    return (rms if np.isfinite(rms) else 1e9), (peak if np.isfinite(peak) else 1e9), gap
 
 
 def torque_budget(error, freqs):
@@ -122,7 +154,9 @@ def sweep(seeds: int, duration: float, settle: float, workers: int, errors=None,
     errors = errors or list(ERRORS)
     freqs = freqs or list(FREQUENCIES)
     keys = [(c, e, f) for c in CONTROLLERS for e in errors for f in freqs]
-    jobs = [(*k, s, duration, settle) for k in keys for s in range(1, seeds + 1)]
+    jobs = [
+        (CONTROLLERS[c], e, f, s, duration, settle) for c, e, f in keys for s in range(1, seeds + 1)
+    ]
     with multiprocessing.Pool(workers) as pool:
         out = pool.map(run_cell, jobs, chunksize=2)
     cells = {}
@@ -138,6 +172,63 @@ def sweep(seeds: int, duration: float, settle: float, workers: int, errors=None,
                     feasible=asked <= available,
                 )
     return errors, freqs, cells
+
+
+def long_sweep(seeds: int, duration: float, settle: float, workers: int, errors=None):
+    """The long runs at 3 Hz: ``{(variant, error): {rms_rpm, peak_rpm, gap_deg}}``, the worst
+    peak, the median RMS and the largest gap over the seeds."""
+    errors = errors or LONG_ERRORS
+    keys = [(v, e) for v in LONG_VARIANTS for e in errors]
+    jobs = [
+        (LONG_VARIANTS[v], e, 3.0, s, duration, settle)
+        for v, e in keys
+        for s in range(1, seeds + 1)
+    ]
+    with multiprocessing.Pool(workers) as pool:
+        out = pool.map(run_cell, jobs, chunksize=1)
+    cells = {}
+    for i, key in enumerate(keys):
+        got = np.array(out[i * seeds : (i + 1) * seeds])
+        cells[key] = {
+            "rms_rpm": float(np.median(got[:, 0])),
+            "peak_rpm": float(got[:, 1].max()),
+            "gap_deg": float(np.abs(got[:, 2]).max()),
+        }
+    return errors, cells
+
+
+def long_markdown(errors, cells, meta) -> str:
+    """The long runs' table: per error, each variant's worst peak, median RMS and gap."""
+    heads = ["model error, 3 Hz +/-100 rpm"]
+    for v in LONG_VARIANTS:
+        heads += [f"{v}: worst peak [rpm]", "median RMS [rpm]", "gap, last 5 s [deg]"]
+    rows = []
+    for e in errors:
+        row = [e]
+        for v in LONG_VARIANTS:
+            c = cells[(v, e)]
+            peak = f"{c['peak_rpm']:.1f}" if c["peak_rpm"] < 1e4 else "unstable"
+            row += [
+                f"**{peak}**" if c["peak_rpm"] < LIMIT_RPM else peak,
+                f"{c['rms_rpm']:.1f}",
+                f"{c['gap_deg']:.1f}",
+            ]
+        rows.append(row)
+    inside = {v: sum(cells[(v, e)]["peak_rpm"] < LIMIT_RPM for e in errors) for v in LONG_VARIANTS}
+    return "\n".join(
+        [
+            f"Long runs: {meta['long_duration']:g} s counted from {meta['settle']:g} s, seeds "
+            f"1-{meta['long_seeds']}; the gap is the plate's mean distance below the step count "
+            f"over a run's last 5 s (lost steps), the largest over the seeds "
+            f"({meta['long_wall_s']:.0f} s on {meta['workers']} workers).",
+            "",
+            "; ".join(
+                f"{v}: {n} of {len(errors)} under {LIMIT_RPM:g} rpm" for v, n in inside.items()
+            ),
+            "",
+            markdown_table(heads, rows),
+        ]
+    )
 
 
 def markdown(errors, freqs, cells, meta) -> str:
@@ -207,25 +298,37 @@ def main(argv=None) -> int:
     parser.add_argument("--seeds", type=int, default=2)
     parser.add_argument("--workers", type=int, default=os.cpu_count())
     parser.add_argument("--out", type=Path, default=Path("results") / "robustness")
+    parser.add_argument("--long-seeds", type=int, default=4, help="seeds of the long runs")
     parser.add_argument("--tiny", action="store_true", help="a few cells, short runs (tests)")
     args = parser.parse_args(argv)
     if args.tiny:
         seeds, duration, settle = 1, 6.0, 3.0
         errors, freqs = ["test stand as is", "J_e +30 %"], [1.0, 3.0]
+        long_seeds, long_duration, long_errors = 1, 8.0, ["J_e +30 %"]
     else:
         seeds, duration, settle = args.seeds, 15.0, 5.0
         errors, freqs = None, None
+        long_seeds, long_duration, long_errors = args.long_seeds, 60.0, None
     start = time.monotonic()
     errors, freqs, cells = sweep(seeds, duration, settle, args.workers, errors, freqs)
+    wall = time.monotonic() - start
+    long_errors, long_cells = long_sweep(
+        long_seeds, long_duration, settle, args.workers, long_errors
+    )
     meta = {
         "seeds": seeds,
         "duration": duration,
         "settle": settle,
         "workers": args.workers,
-        "wall_s": time.monotonic() - start,
+        "wall_s": wall,
+        "long_seeds": long_seeds,
+        "long_duration": long_duration,
+        "long_wall_s": time.monotonic() - start - wall,
     }
     args.out.mkdir(parents=True, exist_ok=True)
-    text = markdown(errors, freqs, cells, meta)
+    text = "\n".join(
+        [markdown(errors, freqs, cells, meta), long_markdown(long_errors, long_cells, meta)]
+    )
     (args.out / "robustness.md").write_text(text + "\n")
     (args.out / "robustness.json").write_text(
         json.dumps(
@@ -234,6 +337,10 @@ def main(argv=None) -> int:
                 "cells": [
                     {"controller": c, "error": e, "frequency_hz": f, **v}
                     for (c, e, f), v in cells.items()
+                ],
+                "long": [
+                    {"variant": v, "error": e, "frequency_hz": 3.0, **c}
+                    for (v, e), c in long_cells.items()
                 ],
             },
             indent=2,

@@ -117,9 +117,11 @@ def test_robustness_map_tiny_measures_the_inertia_error(tmp_path):
     assert max(c["torque_asked_nm"] for c in cells.values()) == pytest.approx(160.6, abs=0.1)
     # The markdown: per controller one table, every row as many cells as the heading (model
     # error and two frequencies), a cell bold exactly when its peak is under 20 rpm.
+    text = (tmp_path / "robustness.md").read_text()
+    assert "\nLong runs: 8 s counted from 3 s" in text
     rows = [
         line.strip("|").split(" | ")
-        for line in (tmp_path / "robustness.md").read_text().splitlines()
+        for line in text.split("\nLong runs:")[0].splitlines()
         if line.startswith("| ") and not line.startswith("| model error")
     ]
     assert len(rows) == 3 * 2 and all(len(r) == 3 for r in rows)
@@ -132,6 +134,14 @@ def test_robustness_map_tiny_measures_the_inertia_error(tmp_path):
     ]
     for text, key in zip(shown, order):
         assert text.startswith("**") == (cells[key]["peak_rpm"] < 20.0), (text, key)
+    # The long runs (tiny: J_e +30 % at 3 Hz, 8 s, seed 1): the sine asks the stepper for up to
+    # its 900 deg/s, past the test stand's 720, so it loses steps; the monitor slows it after
+    # the first loss (at most two steps: floor(0.5 * (10.8 - 8.64) / 0.9) = 1 a sample, read
+    # once the count has held), without it they pile up (measured 0.9 against 2.1 deg).
+    long = {c["variant"]: c for c in data["long"]}
+    assert set(long) == {"robust additions", "without the step-loss monitor"}
+    assert long["robust additions"]["gap_deg"] <= 2 * 0.9 + 1e-9
+    assert long["without the step-loss monitor"]["gap_deg"] > long["robust additions"]["gap_deg"]
 
 
 def test_timing_table_sums_what_a_run_must_not_hide():
