@@ -27,7 +27,7 @@ heat maps).
 
 Then the long runs: the 3 Hz cells the robust additions claim (J_e, delay and
 load either way, and the test stand as is) over 60 s on ``--long-seeds`` seeds
-(4), with and without the step-loss monitor.  Lost steps pile up over a run:
+(10), with and without the step-loss monitor.  Lost steps pile up over a run:
 15 s can hide what 60 s shows.  Their table gives the worst peak, the median
 RMS and the largest gap between the step count and the plate over each run's
 last 5 s.
@@ -298,7 +298,7 @@ def main(argv=None) -> int:
     parser.add_argument("--seeds", type=int, default=2)
     parser.add_argument("--workers", type=int, default=os.cpu_count())
     parser.add_argument("--out", type=Path, default=Path("results") / "robustness")
-    parser.add_argument("--long-seeds", type=int, default=4, help="seeds of the long runs")
+    parser.add_argument("--long-seeds", type=int, default=10, help="seeds of the long runs")
     parser.add_argument("--tiny", action="store_true", help="a few cells, short runs (tests)")
     args = parser.parse_args(argv)
     if args.tiny:

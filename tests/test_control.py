@@ -445,7 +445,7 @@ def test_step_loss_monitor_holds_j_plus_30_at_3hz_for_a_minute():
     assert gap_off >= 15.0 and peak_off >= 2.0 * peak_on, out
     actuator = cores[0.675]["manifold_surface"]
     assert math.degrees(actuator.step_loss.rate) == pytest.approx(825.0)
-    assert "stepper at 825 deg/s" in actuator.health.message, actuator.health.message
+    assert "stepper slowed to 825 deg/s" in actuator.health.message, actuator.health.message
     assert cores[0.0]["manifold_surface"].stepper.steps_per_sample == 12
 
 

@@ -535,8 +535,8 @@ class _ActuatorCore(Core):
             )
         elif self.step_loss.rate < self.step_loss.max_rate:
             self.health.good(
-                f"tracking, stepper at {math.degrees(self.step_loss.rate):.0f} deg/s after "
-                f"{self.step_loss.losses} step losses"
+                f"tracking, stepper slowed to {math.degrees(self.step_loss.rate):.0f} deg/s "
+                f"after lost steps ({self.step_loss.losses} read)"
             )
         else:
             self.health.good("tracking")
