@@ -266,16 +266,27 @@ def _double(v):
 
 
 # ------------------------------------------------------- the attacks (each returns when it is over)
+def _stay_until_the_plant_counted(att):
+    """Keep the command publisher until the plant's guard has counted it (or :data:`REPORT_S`):
+    a plant that hears the command on its container's bus counts the graph's publishers, and
+    may discover this one after a short attack has ended."""
+    att.stay_until_said(("engine_plant",), SECOND_PUBLISHER, REPORT_S)
+
+
 def act_future_command(att):
-    """One throttle command, wide open, stamped an hour ahead."""
+    """One throttle command, wide open, stamped an hour ahead; the publisher stays until the
+    plant's guard has counted it."""
     att.send("throttle/command", att.now() + HOUR_NS, {"plate_rad": WIDE_OPEN})
+    _stay_until_the_plant_counted(att)
 
 
 def act_second_commander(att):
-    """A second publisher on throttle/command: 0.5 s of wide-open commands at 83 Hz, stamped now."""
+    """A second publisher on throttle/command: 0.5 s of wide-open commands at 83 Hz, stamped now;
+    the publisher stays until the plant's guard has counted it."""
     for _ in range(42):
         att.send("throttle/command", att.now(), {"plate_rad": WIDE_OPEN})
         time.sleep(SAMPLE_PERIOD_S)
+    _stay_until_the_plant_counted(att)
 
 
 def _answering(att, topic, out, seconds, reply):
@@ -287,7 +298,8 @@ def _answering(att, topic, out, seconds, reply):
 
 def act_ramp_commander(att):
     """A careful second commander: for 0.5 s, one stepper move above the plate each sample, stamped
-    1 ns after the sample: finite, inside the stops, newer, at the stepper's rate."""
+    1 ns after the sample: finite, inside the stops, newer, at the stepper's rate (then it stays
+    until the plant's guard has counted it)."""
     _answering(
         att,
         "engine/ground_truth",
@@ -299,6 +311,7 @@ def act_ramp_commander(att):
             {"plate_rad": min(v["command_rad"] + STEPPER_MOVE - 1e-6, WIDE_OPEN)},
         ),
     )
+    _stay_until_the_plant_counted(att)
 
 
 def act_second_reference(att):
