@@ -42,8 +42,8 @@
       min_ratio: 0.3  # Lower bound of MAX_hat, fraction of model.max_kg_s
       max_ratio: 2.0  # Upper bound of MAX_hat, fraction of model.max_kg_s
     step_loss:
-      tolerance_deg: 0.0  # Robust addition: once the step count has held for two samples, a gap to the throttle position sensor's plate that moved by this much [deg] means lost steps, and the stepper's rate comes down one step a sample (it never moves the plate: a wrong reading can only slow the stepper). 0: off, the paper's open-loop stepper
-      min_rate_deg_s: 450.0  # The slowest rate the step-loss monitor takes the stepper to [deg/s]
+      tolerance_deg: 0.0  # Robust addition: once the step count has held for two samples, a gap to the throttle position sensor's plate that moved by this much [deg] means lost steps, and the controller's moves come down one step a sample (it never moves the plate: a wrong reading can only slow them; the way to the safe angle keeps the full rate). 0: off, the paper's open-loop stepper
+      min_rate_deg_s: 450.0  # The slowest the step-loss monitor takes the controller's moves [deg/s]
 
 /**/engine_plant:
   ros__parameters:

@@ -80,7 +80,7 @@ def _monitored(min_rate_deg_s=450.0):
 def _sample(s, m, target_deg, plate_deg):
     """One sample: read the plate, move towards the target; (slowed, command [deg])."""
     slowed = m.observe(math.radians(plate_deg))
-    command = s.update(math.radians(target_deg))
+    command = s.update(m.limit(math.radians(target_deg)))
     m.record(command)
     return slowed, math.degrees(command)
 
@@ -98,19 +98,22 @@ def test_step_loss_monitor_slows_the_stepper_a_step_per_loss():
     assert _sample(s, m, 28.8, 27.0) == (False, pytest.approx(28.8))
     # held for two samples: the gap moved 0 -> 1.8 deg, two steps were lost
     assert _sample(s, m, 28.8, 27.0) == (True, pytest.approx(28.8))
-    assert s.steps_per_sample == 11 and m.losses == 1
+    assert m.steps == 11 and m.losses == 1
     assert math.degrees(m.rate) == pytest.approx(825.0)
     assert math.degrees(m.max_rate) == pytest.approx(900.0)
     # the gap that stays is no new loss; the next move is 9.9 deg at most
     assert _sample(s, m, 28.8, 27.0) == (False, pytest.approx(28.8))
     assert _sample(s, m, 50.0, 27.0)[1] == pytest.approx(28.8 + 9.9)
+    # the way to the safe angle keeps the stepper's own 10.8 deg a sample
+    assert s.steps_per_sample == 12
+    assert math.degrees(s.update(float("nan"), enabled=False)) == pytest.approx(38.7 - 10.8)
 
 
 def test_step_loss_monitor_never_moves_the_plate_and_stops_at_its_floor():
-    """A hostile position reading (wide open, then shut, every sample) only slows the stepper,
-    to the floor of 450 deg/s = 6 steps of 0.9 deg in 12 ms, and never moves a command past
-    the controller's: held at 19.8 deg (22 steps) it stays there; asked for 40 (nearest step
-    39.6) it climbs 5.4 deg a sample and stops there."""
+    """A hostile position reading (wide open, then shut, every sample) only slows the
+    controller's moves, to the floor of 450 deg/s = 6 steps of 0.9 deg in 12 ms, and never
+    moves a command past the controller's: held at 19.8 deg (22 steps) it stays there; asked
+    for 40 (nearest step 39.6) it climbs 5.4 deg a sample and stops there."""
     s, m = _monitored(450.0)
     s.reset(math.radians(19.8))
     commands, slowed = [], 0
@@ -119,7 +122,7 @@ def test_step_loss_monitor_never_moves_the_plate_and_stops_at_its_floor():
         commands.append(command)
         slowed += got
     np.testing.assert_allclose(commands, 19.8, atol=1e-9)
-    assert s.steps_per_sample == 6 and slowed == 6 and m.losses > slowed
+    assert m.steps == 6 and slowed == 6 and m.losses > slowed
     assert math.degrees(m.rate) == pytest.approx(450.0)
     climb = [_sample(s, m, 40.0, 85.0)[1] for _ in range(5)]
     np.testing.assert_allclose(climb, [25.2, 30.6, 36.0, 39.6, 39.6], atol=1e-9)
@@ -139,7 +142,7 @@ def test_step_loss_monitor_takes_the_gap_at_a_stop_and_is_off_at_zero():
     assert _sample(s, m, 0.0, 5.4) == (False, pytest.approx(0.0))
     assert _sample(s, m, 0.0, 0.0) == (False, pytest.approx(0.0))
     assert _sample(s, m, 0.0, 0.0) == (False, pytest.approx(0.0))
-    assert m.gap == 0.0 and m.losses == 0 and s.steps_per_sample == 12
+    assert m.gap == 0.0 and m.losses == 0 and m.steps == 12
     off = StepLossMonitor(s, 0.0, math.radians(450.0))
     assert not off.enabled
     off.record(0.0), off.record(0.0)

@@ -446,7 +446,7 @@ def test_step_loss_monitor_holds_j_plus_30_at_3hz_for_a_minute():
     actuator = cores[0.675]["manifold_surface"]
     assert math.degrees(actuator.step_loss.rate) == pytest.approx(825.0)
     assert "stepper slowed to 825 deg/s" in actuator.health.message, actuator.health.message
-    assert cores[0.0]["manifold_surface"].stepper.steps_per_sample == 12
+    assert cores[0.0]["manifold_surface"].step_loss.steps == 12
 
 
 def _bands(frequency, seconds=2.0, amplitude_rpm=100.0):

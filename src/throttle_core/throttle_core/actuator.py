@@ -109,20 +109,22 @@ class StepLossMonitor:
     open loop).  Each sample the monitor reads the gap between the step count and the plate
     the sensor reports, but only once the count has held one value for two samples: a plate
     on its way, or a command a sample late in real time, gives no reading.  When the gap has
-    moved by ``tolerance`` or more since the last reading, steps were lost, and the stepper's
-    rate comes down one step a sample, to no less than ``min_steps``.  A reading with the count
-    at a stop only takes the new gap (the driver re-homes the count there).
+    moved by ``tolerance`` or more since the last reading, steps were lost, and the moves it
+    lets the controller ask for come down one step a sample, to no less than ``min_rate``.  A
+    reading with the count at a stop only takes the new gap (the driver re-homes the count
+    there).
 
     The monitor never moves the plate: a wrong or hostile position reading can only make the
-    stepper slower (down to ``min_steps``), never open the throttle.  The lost steps already
-    lost stay lost; the adaptation's MAX estimate takes them up, and the closed stop re-homes
-    them.
+    controller's moves slower, never open the throttle, and the way to the safe angle keeps
+    the stepper's full rate (the closed stop re-homes whatever steps that loses).  The steps
+    already lost stay lost; the adaptation's MAX estimate takes them up, and the closed stop
+    re-homes them.
 
     Parameters
     ----------
     stepper : StepperThrottle (one engine)
     tolerance : float, rad; 0 turns the monitor off
-    min_rate : float, rad/s; the slowest it takes the stepper
+    min_rate : float, rad/s; the slowest it takes the controller's moves
     """
 
     def __init__(self, stepper: StepperThrottle, tolerance: float, min_rate: float):
@@ -133,6 +135,7 @@ class StepLossMonitor:
             self.max_steps,
             max(1, int(math.floor(min_rate * stepper.sample_period / stepper.step + 1e-9))),
         )
+        self.steps = self.max_steps  # the controller's largest move a sample, in steps
         self.losses = 0
         self.reset()
 
@@ -143,8 +146,8 @@ class StepLossMonitor:
 
     @property
     def rate(self) -> float:
-        """The stepper's rate now [rad/s]."""
-        return self.stepper.max_move / self.stepper.sample_period
+        """The controller's moves' rate now [rad/s]."""
+        return self.steps * self.stepper.step / self.stepper.sample_period
 
     @property
     def max_rate(self) -> float:
@@ -157,7 +160,7 @@ class StepLossMonitor:
         self.gap = None
 
     def observe(self, plate_meas: float) -> bool:
-        """Read the plate before this sample's move; True if it slowed the stepper."""
+        """Read the plate before this sample's move; True if it slowed the moves."""
         if not self.enabled or len(self.held) < 2 or not math.isfinite(plate_meas):
             return False
         count, before = self.held
@@ -173,10 +176,18 @@ class StepLossMonitor:
             return False
         self.gap = gap
         self.losses += 1
-        if s.steps_per_sample <= self.min_steps:
+        if self.steps <= self.min_steps:
             return False
-        s.steps_per_sample -= 1
+        self.steps -= 1
         return True
+
+    def limit(self, angle_des: float) -> float:
+        """The controller's target [rad], no more than the learned move from the count."""
+        if self.steps >= self.max_steps or not math.isfinite(angle_des):
+            return angle_des
+        reach = (self.steps + 0.25) * self.stepper.step  # rounds to ``steps`` steps
+        angle = self.stepper.angle
+        return min(max(angle_des, angle - reach), angle + reach)
 
     def record(self, command: float):
         """The command this sample sent [rad] (kept only when the monitor is on)."""

@@ -518,7 +518,9 @@ class _ActuatorCore(Core):
             last = self.stepper.angle
             start = self.stepper.xp.where(self.commanded & (last < plate_meas), last, plate_meas)
             self.stepper.reset(start)
-        command = self.stepper.update(plate_des, tracking)
+        command = self.stepper.update(
+            self.step_loss.limit(plate_des) if tracking else plate_des, tracking
+        )
         self.step_loss.record(command)
         self.commanded = True
         if not valid:

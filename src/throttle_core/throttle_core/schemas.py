@@ -224,8 +224,9 @@ STEP_LOSS = (
         0.0,
         "Robust addition: once the step count has held for two samples, a gap to the throttle "
         "position sensor's plate that moved by this much [deg] means lost steps, and the "
-        "stepper's rate comes down one step a sample (it never moves the plate: a wrong reading "
-        "can only slow the stepper). 0: off, the paper's open-loop stepper",
+        "controller's moves come down one step a sample (it never moves the plate: a wrong "
+        "reading can only slow them; the way to the safe angle keeps the full rate). 0: off, "
+        "the paper's open-loop stepper",
         low=0.0,
         high=10.0,
         read_only=True,
@@ -233,7 +234,7 @@ STEP_LOSS = (
     Param(
         "step_loss.min_rate_deg_s",
         450.0,
-        "The slowest rate the step-loss monitor takes the stepper to [deg/s]",
+        "The slowest the step-loss monitor takes the controller's moves [deg/s]",
         low=1.0,
         high=10000.0,
         read_only=True,
