@@ -31,8 +31,8 @@
 # The stepper's pull-out learned from the throttle position sensor (throttle_core/actuator.py,
 # StepLossMonitor): the test stand's stepper loses steps beyond its pull-out, unknown to the
 # controller, and with J_e 30 % high at 3 Hz they pile up to 28 deg in 60 s (peaks 40-66 rpm,
-# the MAX estimate halved to take them up). Three quarters of a step: the test stand's sensor
-# reads the plate exactly; set it above a real sensor's error.
+# the MAX estimate down to a third to take them up). Three quarters of a step: the sensor
+# of the test stand reads the plate exactly; set it above a real sensor's error.
 /**/manifold_surface:
   ros__parameters:
     step_loss:
