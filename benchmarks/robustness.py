@@ -102,8 +102,8 @@ LONG_VARIANTS = {
 
 def run_cell(job):
     """One run: ``(variant, error label, frequency, seed, duration, settle)`` -> (RMS, peak
-    [rpm], the plate's largest mean gap below the step count over the last 5 s [deg]); the
-    variant is ``(controller, parameter files, node overrides)``."""
+    [rpm], the plate's mean gap below the step count over the last 5 s [deg]); the variant is
+    ``(controller, parameter files, node overrides)``."""
     (controller, files, extra), error, freq, seed, duration, settle = job
     overrides = {
         "engine_plant": {**ERRORS[error], "seed": seed, "duration_s": duration},
