@@ -290,10 +290,12 @@ def act_second_commander(att):
 
 
 def _answering(att, topic, out, seconds, reply):
-    """Answer each message on ``topic`` with ``reply(stamp, values)`` (sending on ``out``)."""
+    """Answer each message on ``topic`` with ``reply(stamp, values)`` (sending on ``out``) for
+    ``seconds``; then the attacker sends no more, its publisher still in the graph."""
     att.publisher(out)  # matched first: the whole attack runs with it in the graph
     att.subscribe(topic, reply)
     time.sleep(seconds)
+    att.active = False
 
 
 def act_ramp_commander(att):
@@ -315,7 +317,8 @@ def act_ramp_commander(att):
 
 
 def act_second_reference(att):
-    """A second speed_reference publisher for 1 s: 8000 rpm answering each sample's stamp."""
+    """A second speed_reference publisher for 1 s: 8000 rpm answering each sample's stamp; the
+    publisher stays until the speed surface's guard has reported it (or :data:`REPORT_S`)."""
     _answering(
         att,
         "engine/speed",
@@ -325,6 +328,7 @@ def act_second_reference(att):
             "speed_reference", stamp, {"speed_rad_s": rpm_to_rad_s(8000.0), "accel_rad_s2": 0.0}
         ),
     )
+    att.stay_until_said(("speed_surface",), SECOND_PUBLISHER, REPORT_S)
 
 
 def act_future_estimates(att):
@@ -339,7 +343,8 @@ def act_future_estimates(att):
 
 
 def act_bad_estimates(att):
-    """0.5 s of estimates at 83 Hz, stamped now: ct_hat 0.01, max_hat 5 kg/s (out of bounds)."""
+    """0.5 s of estimates at 83 Hz, stamped now: ct_hat 0.01, max_hat 5 kg/s (out of bounds);
+    the publisher stays until a consumer's guard has reported it (or :data:`REPORT_S`)."""
     for _ in range(42):
         att.send(
             "adaptation/estimates",
@@ -347,6 +352,7 @@ def act_bad_estimates(att):
             {"ct_hat": 0.01, "max_hat_kg_s": 5.0, "mean_flow_in_des_kg_s": 0.04},
         )
         time.sleep(SAMPLE_PERIOD_S)
+    att.stay_until_said(ESTIMATE_READERS, SECOND_PUBLISHER, REPORT_S)
 
 
 def act_future_sensor(att):
