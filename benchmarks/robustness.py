@@ -149,19 +149,25 @@ def torque_budget(error, freqs):
     return budget
 
 
+def _pooled(keys, cell_of, seeds, duration, settle, workers, chunksize) -> dict:
+    """Every key on seeds 1..``seeds``, on a process pool: ``{key: (seeds, 3) array}`` of
+    :func:`run_cell`'s results; ``cell_of(key)`` is its ``(variant, error, frequency)``."""
+    jobs = [(*cell_of(k), s, duration, settle) for k in keys for s in range(1, seeds + 1)]
+    with multiprocessing.Pool(workers) as pool:
+        out = pool.map(run_cell, jobs, chunksize=chunksize)
+    return {k: np.array(out[i * seeds : (i + 1) * seeds]) for i, k in enumerate(keys)}
+
+
 def sweep(seeds: int, duration: float, settle: float, workers: int, errors=None, freqs=None):
     """Every (controller, error, frequency): worst peak and median RMS over the seeds."""
     errors = errors or list(ERRORS)
     freqs = freqs or list(FREQUENCIES)
     keys = [(c, e, f) for c in CONTROLLERS for e in errors for f in freqs]
-    jobs = [
-        (CONTROLLERS[c], e, f, s, duration, settle) for c, e, f in keys for s in range(1, seeds + 1)
-    ]
-    with multiprocessing.Pool(workers) as pool:
-        out = pool.map(run_cell, jobs, chunksize=2)
+    runs = _pooled(
+        keys, lambda k: (CONTROLLERS[k[0]], k[1], k[2]), seeds, duration, settle, workers, 2
+    )
     cells = {}
-    for i, key in enumerate(keys):
-        got = np.array(out[i * seeds : (i + 1) * seeds])
+    for key, got in runs.items():
         cells[key] = {"rms_rpm": float(np.median(got[:, 0])), "peak_rpm": float(got[:, 1].max())}
     for e in errors:
         for f, (asked, available) in torque_budget(e, freqs).items():
@@ -179,16 +185,11 @@ def long_sweep(seeds: int, duration: float, settle: float, workers: int, errors=
     peak, the median RMS and the largest gap over the seeds."""
     errors = errors or LONG_ERRORS
     keys = [(v, e) for v in LONG_VARIANTS for e in errors]
-    jobs = [
-        (LONG_VARIANTS[v], e, 3.0, s, duration, settle)
-        for v, e in keys
-        for s in range(1, seeds + 1)
-    ]
-    with multiprocessing.Pool(workers) as pool:
-        out = pool.map(run_cell, jobs, chunksize=1)
+    runs = _pooled(
+        keys, lambda k: (LONG_VARIANTS[k[0]], k[1], 3.0), seeds, duration, settle, workers, 1
+    )
     cells = {}
-    for i, key in enumerate(keys):
-        got = np.array(out[i * seeds : (i + 1) * seeds])
+    for key, got in runs.items():
         cells[key] = {
             "rms_rpm": float(np.median(got[:, 0])),
             "peak_rpm": float(got[:, 1].max()),
