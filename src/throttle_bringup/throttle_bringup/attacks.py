@@ -146,7 +146,7 @@ class Attacker:
         for status in msg.status:
             self.heard[status.name.rsplit("/", 1)[-1]] = status.message
 
-    def stay_until_said(self, nodes, words: str, timeout_s: float) -> bool:
+    def stay_until_said(self, nodes, words: str = SECOND_PUBLISHER, timeout_s=REPORT_S) -> bool:
         """Keep the attack's publishers until one of ``nodes`` says ``words`` on /diagnostics,
         or ``timeout_s`` has passed (False then).  Each participant discovers the attacker's
         writer on its own: a case whose check asks whether a node's publisher guard saw the
@@ -266,18 +266,11 @@ def _double(v):
 
 
 # ------------------------------------------------------- the attacks (each returns when it is over)
-def _stay_until_the_plant_counted(att):
-    """Keep the command publisher until the plant's guard has counted it (or :data:`REPORT_S`):
-    a plant that hears the command on its container's bus counts the graph's publishers, and
-    may discover this one after a short attack has ended."""
-    att.stay_until_said(("engine_plant",), SECOND_PUBLISHER, REPORT_S)
-
-
 def act_future_command(att):
     """One throttle command, wide open, stamped an hour ahead; the publisher stays until the
     plant's guard has counted it."""
     att.send("throttle/command", att.now() + HOUR_NS, {"plate_rad": WIDE_OPEN})
-    _stay_until_the_plant_counted(att)
+    att.stay_until_said(("engine_plant",))
 
 
 def act_second_commander(att):
@@ -286,7 +279,7 @@ def act_second_commander(att):
     for _ in range(42):
         att.send("throttle/command", att.now(), {"plate_rad": WIDE_OPEN})
         time.sleep(SAMPLE_PERIOD_S)
-    _stay_until_the_plant_counted(att)
+    att.stay_until_said(("engine_plant",))
 
 
 def _answering(att, topic, out, seconds, reply):
@@ -313,7 +306,7 @@ def act_ramp_commander(att):
             {"plate_rad": min(v["command_rad"] + STEPPER_MOVE - 1e-6, WIDE_OPEN)},
         ),
     )
-    _stay_until_the_plant_counted(att)
+    att.stay_until_said(("engine_plant",))
 
 
 def act_second_reference(att):
@@ -328,7 +321,7 @@ def act_second_reference(att):
             "speed_reference", stamp, {"speed_rad_s": rpm_to_rad_s(8000.0), "accel_rad_s2": 0.0}
         ),
     )
-    att.stay_until_said(("speed_surface",), SECOND_PUBLISHER, REPORT_S)
+    att.stay_until_said(("speed_surface",))
 
 
 def act_future_estimates(att):
@@ -339,7 +332,7 @@ def act_future_estimates(att):
         att.now() + HOUR_NS,
         {"ct_hat": 0.01, "max_hat_kg_s": 0.18, "mean_flow_in_des_kg_s": 0.04},
     )
-    att.stay_until_said(ESTIMATE_READERS, SECOND_PUBLISHER, REPORT_S)
+    att.stay_until_said(ESTIMATE_READERS)
 
 
 def act_bad_estimates(att):
@@ -352,7 +345,7 @@ def act_bad_estimates(att):
             {"ct_hat": 0.01, "max_hat_kg_s": 5.0, "mean_flow_in_des_kg_s": 0.04},
         )
         time.sleep(SAMPLE_PERIOD_S)
-    att.stay_until_said(ESTIMATE_READERS, SECOND_PUBLISHER, REPORT_S)
+    att.stay_until_said(ESTIMATE_READERS)
 
 
 def act_future_sensor(att):
