@@ -535,7 +535,7 @@ class _ActuatorCore(Core):
                 f"stepper lost steps (the position sensor's plate moved off the count): rate "
                 f"now {math.degrees(self.step_loss.rate):.0f} deg/s",
             )
-        elif self.step_loss.rate < self.step_loss.max_rate:
+        elif self.step_loss.steps < self.step_loss.max_steps:
             self.health.good(
                 f"tracking, stepper slowed to {math.degrees(self.step_loss.rate):.0f} deg/s "
                 f"after lost steps ({self.step_loss.losses} read)"
